@@ -1,0 +1,1 @@
+"""knee_models: the classic knee models of the source documents, built on ``linkage``."""

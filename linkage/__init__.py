@@ -1,0 +1,15 @@
+"""linkage: IMP-style mechanism analysis on Pinocchio."""
+from .exceptions import *  # noqa: F401,F403
+from .model import Body, Joint, JointType, Linkage, LinkageBuilder, Point
+from .spatial import Pose, frame_from_three_points
+from .compiled import Model, compile_linkage
+from .constraints import (constraint_drift, constraint_jacobian, constraint_residual, joint_values,
+                          residual_and_jacobian)
+from .results import SolverStatus
+
+compile = compile_linkage  # noqa: A001  (``linkage.compile(description)``)
+from .analysis import (AccelerationResult, ClosureOptions, ClosureResult, MobilityOptions,
+                       MobilityResult, SweepResult, TopologyResult, VelocityResult, acceleration,
+                       close_loops, grubler_kutzbach, mobility, sweep, topology, velocity)
+from .analysis import ExternalWrench, InverseDynamicsResult, inverse_dynamics
+from .constraints import joint_variable_rows

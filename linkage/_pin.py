@@ -1,0 +1,199 @@
+"""The only module that calls Pinocchio: model assembly and the few kinematic queries we need.
+
+Pitfalls handled here (../shared/PINOCCHIO_NOTES.md section 10): Data is created only after the
+model is final; joint axes are normalised before they reach pin; live views (``data.oMf``,
+``data.J``) are copied before they leave this module; Python lists are converted to arrays.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .spatial import Pose
+
+FloatArray = NDArray[np.float64]
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+def _se3(X: Pose) -> "pin.SE3":
+    return pin.SE3(np.array(X.rotation), np.array(X.translation))
+
+
+def _make_joint(kind: str, pitch: float) -> "pin.JointModel":
+    """Pinocchio joint for one of our tree-joint motion kinds ('-' = about/along -z)."""
+    if kind == "RZ":
+        return pin.JointModelRZ()
+    if kind == "RZ-":
+        return pin.JointModelRevoluteUnaligned(-_Z)
+    if kind == "PZ":
+        return pin.JointModelPZ()
+    if kind == "PZ-":
+        return pin.JointModelPrismaticUnaligned(-_Z)
+    if kind in ("CYL", "CYL-"):
+        sign = 1.0 if kind == "CYL" else -1.0
+        jc = pin.JointModelComposite(2)
+        jc.addJoint(pin.JointModelRevoluteUnaligned(sign * _Z))
+        jc.addJoint(pin.JointModelPrismaticUnaligned(sign * _Z))
+        return jc
+    if kind == "HZ":
+        return pin.JointModelHelicalUnaligned(_Z, pitch)
+    if kind == "HZ-":
+        return pin.JointModelHelicalUnaligned(-_Z, pitch)
+    if kind == "SPH":
+        return pin.JointModelSpherical()
+    if kind == "UNIV":
+        return pin.JointModelUniversal(_Z, np.array([0.0, -1.0, 0.0]))
+    if kind == "UNIV-":
+        return pin.JointModelUniversal(-_Z, np.array([0.0, -1.0, 0.0]))
+    if kind == "PLANAR":
+        return pin.JointModelPlanar()
+    raise ValueError(f"internal: unknown pin joint kind {kind!r}")
+
+
+class PinTree:
+    """A Pinocchio tree model plus a workspace, assembled step by step then finalised."""
+
+    def __init__(self, name: str) -> None:
+        self.model = pin.Model()
+        self.model.name = name
+        self.model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
+        self.data: "pin.Data | None" = None
+
+    # ------------------------------------------------------------------ assembly
+    def add_joint(self, parent: int, placement: Pose, kind: str, name: str, pitch: float = 0.0) -> int:
+        big = 1e308
+        nq_guess = {"SPH": 4, "UNIV": 2, "UNIV-": 2, "CYL": 2, "CYL-": 2, "PLANAR": 4}.get(kind, 1)
+        nv_guess = {"SPH": 3, "UNIV": 2, "UNIV-": 2, "CYL": 2, "CYL-": 2, "PLANAR": 3}.get(kind, 1)
+        return int(self.model.addJoint(parent, _make_joint(kind, pitch), _se3(placement), name,
+                                       np.full(nv_guess, big), np.full(nv_guess, big),
+                                       np.full(nq_guess, -big), np.full(nq_guess, big)))
+
+    def add_inertia(self, joint: int, mass: float, com: FloatArray, inertia: FloatArray,
+                    placement: Pose) -> None:
+        I = pin.Inertia(float(mass), np.array(com, dtype=float), np.array(inertia, dtype=float))
+        self.model.appendBodyToJoint(joint, I, _se3(placement))
+
+    def add_frame(self, name: str, joint: int, placement: Pose) -> int:
+        return int(self.model.addFrame(pin.Frame(name, joint, _se3(placement), pin.FrameType.OP_FRAME)))
+
+    def set_gravity(self, g: Sequence[float]) -> None:
+        self.model.gravity = pin.Motion(np.concatenate([np.asarray(g, dtype=float), np.zeros(3)]))
+
+    def finalize(self) -> None:
+        self.data = self.model.createData()
+
+    # ------------------------------------------------------------------ sizes, manifold
+    @property
+    def nq(self) -> int:
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        return int(self.model.nv)
+
+    def joint_index(self, joint: int) -> tuple[int, int, int, int]:
+        """(idx_q, nq, idx_v, nv) of pin joint ``joint``."""
+        m = self.model
+        return int(m.idx_qs[joint]), int(m.nqs[joint]), int(m.idx_vs[joint]), int(m.nvs[joint])
+
+    def neutral(self) -> FloatArray:
+        return np.array(pin.neutral(self.model))
+
+    def integrate(self, q: FloatArray, dv: FloatArray) -> FloatArray:
+        return np.array(pin.integrate(self.model, q, dv))
+
+    def difference(self, q0: FloatArray, q1: FloatArray) -> FloatArray:
+        return np.array(pin.difference(self.model, q0, q1))
+
+    def normalize(self, q: FloatArray) -> FloatArray:
+        return np.array(pin.normalize(self.model, np.array(q, dtype=float)))
+
+    # ------------------------------------------------------------------ kinematics
+    def frame_poses(self, q: FloatArray, frames: Sequence[int]) -> tuple[FloatArray, FloatArray]:
+        """World positions (n, 3) [m] and rotations (n, 3, 3) of ``frames``."""
+        m, d = self.model, self.data
+        pin.framesForwardKinematics(m, d, q)
+        n = len(frames)
+        p = np.empty((n, 3))
+        R = np.empty((n, 3, 3))
+        for k, f in enumerate(frames):
+            M = d.oMf[f]
+            p[k] = M.translation
+            R[k] = M.rotation
+        return p, R
+
+    def frame_jacobians(self, q: FloatArray, frames: Sequence[int]) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Positions (n, 3), rotations (n, 3, 3) and world-aligned Jacobians (n, 6, nv):
+        rows 0-2 the velocity of the frame origin, rows 3-5 the angular velocity (world axes)."""
+        m, d = self.model, self.data
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        n = len(frames)
+        p = np.empty((n, 3))
+        R = np.empty((n, 3, 3))
+        J = np.empty((n, 6, m.nv))
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        for k, f in enumerate(frames):
+            M = d.oMf[f]
+            p[k] = M.translation
+            R[k] = M.rotation
+            J[k] = pin.getFrameJacobian(m, d, f, lwa)
+        return p, R, J
+
+    def frame_motion(self, q: FloatArray, v: FloatArray, frames: Sequence[int]
+                     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """For joint accelerations a = 0: origin velocities (n, 3), angular velocities (n, 3),
+        classical origin accelerations (n, 3) and angular accelerations (n, 3), world axes."""
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, q, v, np.zeros(m.nv))
+        pin.updateFramePlacements(m, d)
+        n = len(frames)
+        lin = np.empty((n, 3))
+        ang = np.empty((n, 3))
+        acc = np.empty((n, 3))
+        alpha = np.empty((n, 3))
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        for k, f in enumerate(frames):
+            V = pin.getFrameVelocity(m, d, f, lwa)
+            A = pin.getFrameClassicalAcceleration(m, d, f, lwa)
+            lin[k] = V.linear
+            ang[k] = V.angular
+            acc[k] = A.linear
+            alpha[k] = A.angular
+        return lin, ang, acc, alpha
+
+    # ------------------------------------------------------------------ dynamics
+    def rnea(self, q: FloatArray, v: FloatArray, a: FloatArray,
+             wrenches: Sequence[tuple[int, FloatArray, FloatArray]]) -> tuple[FloatArray, list[FloatArray]]:
+        """RNEA with external wrenches given as (pin joint, force [N] in world axes, moment about
+        the world origin [N m]); returns tau (nv,) and each pin joint's transmitted wrench (6,)
+        (force, moment) in its local joint frame (index 0: the universe, zero)."""
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, q)
+        fext = [pin.Force.Zero() for _ in range(m.njoints)]
+        for jid, F_w, M_o in wrenches:
+            f = d.oMi[jid].actInv(pin.Force(np.asarray(F_w, dtype=float), np.asarray(M_o, dtype=float)))
+            fext[jid] = fext[jid] + f
+        tau = np.array(pin.rnea(m, d, q, v, a, fext))
+        forces = [np.concatenate([d.f[j].linear, d.f[j].angular]) for j in range(m.njoints)]
+        return tau, forces
+
+    def mass_matrix(self, q: FloatArray) -> FloatArray:
+        """Joint-space mass matrix (nv, nv) [kg | kg m | kg m^2]."""
+        return np.array(pin.crba(self.model, self.data, q))
+
+    def joint_placements(self, q: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
+        """World rotation (3, 3) and translation (3,) of every pin joint frame (0: universe)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        return [(np.array(M.rotation), np.array(M.translation)) for M in self.data.oMi]
+
+    def potential_energy(self, q: FloatArray) -> float:
+        """Gravitational potential energy [J] of the tree's bodies."""
+        return float(pin.computePotentialEnergy(self.model, self.data, q))
+
+
+__all__ = ["PinTree"]

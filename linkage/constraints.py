@@ -1,0 +1,395 @@
+"""Closure constraints of the cut joints: residual Phi(q), exact Jacobian Phi_q and drift
+gamma = d(Phi_q)/dt v, so that Phi'' = Phi_q a + gamma; and the joint variables of every named
+joint (tree or cut) with their Jacobian.
+
+Rows per cut joint type (frames J1 on body 1, J2 on body 2; world axes; d = p2 - p1):
+
+* spheric (3): p1 - p2
+* universal (4): p1 - p2, z1.z2
+* revolute (5): p1 - p2, z1.x2, z1.y2
+* cylindric (4): d.x1, d.y1, z1.x2, z1.y2
+* prismatic (5): d.x1, d.y1, z1.x2, z1.y2, x1.y2
+* screw (5): d.x1, d.y1, z1.x2, z1.y2, d.z1 - pitch*theta (theta = atan2(y1.x2, x1.x2))
+* planar (3): d.z1, z1.x2, z1.y2
+* rigid (6): p1 - p2, y1.z2, z1.x2, x1.y2
+
+For a row a.b (a fixed in body i, b in body j): d(a.b)/dt = (a x b).(w_i - w_j).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .compiled import JointRecord, Model
+from .joints import joint_variables
+from .model import JointType
+from .spatial import wrap_angle
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class _FrameState:
+    p: FloatArray          # (n, 3)
+    R: FloatArray          # (n, 3, 3)
+    J: FloatArray | None   # (n, 6, nv)
+
+
+def _cut_frames(model: Model) -> list[int]:
+    out: list[int] = []
+    for r in model.cut_records:
+        out += [r.frame1, r.frame2]
+    return out
+
+
+def _rows_for_cut(rec: JointRecord, k: int, st: _FrameState, need_J: bool,
+                  motion: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None
+                  ) -> tuple[list[float], list[FloatArray], list[float]]:
+    """Residual rows, Jacobian rows and (if ``motion``) gamma rows of one cut joint; k is the
+    index of its frame pair in ``st``."""
+    i1, i2 = 2 * k, 2 * k + 1
+    p1, p2 = st.p[i1], st.p[i2]
+    R1, R2 = st.R[i1], st.R[i2]
+    x1, y1, z1 = R1[:, 0], R1[:, 1], R1[:, 2]
+    x2, y2, z2 = R2[:, 0], R2[:, 1], R2[:, 2]
+    d = p2 - p1
+    if need_J:
+        J1, J2 = st.J[i1], st.J[i2]  # type: ignore[index]
+        Jv1, Jw1, Jv2, Jw2 = J1[:3], J1[3:], J2[:3], J2[3:]
+        dW = Jw1 - Jw2
+        dV = Jv2 - Jv1
+    if motion is not None:
+        lin, ang, acc, alpha = motion
+        v1, v2, w1, w2 = lin[i1], lin[i2], ang[i1], ang[i2]
+        a1, a2, al1, al2 = acc[i1], acc[i2], alpha[i1], alpha[i2]
+    res: list[float] = []
+    jac: list[FloatArray] = []
+    gam: list[float] = []
+
+    def pos3() -> None:
+        res.extend(p1 - p2)
+        if need_J:
+            jac.extend(-dV)
+        if motion is not None:
+            gam.extend(a1 - a2)
+
+    def dot(a: FloatArray, b: FloatArray) -> None:
+        # a fixed in body 1, b fixed in body 2
+        res.append(float(a @ b))
+        n = np.cross(a, b)
+        if need_J:
+            jac.append(n @ dW)
+        if motion is not None:
+            dn = np.cross(np.cross(w1, a), b) + np.cross(a, np.cross(w2, b))
+            gam.append(float(n @ (al1 - al2) + dn @ (w1 - w2)))
+
+    def offset(a: FloatArray) -> None:
+        # (p2 - p1).a with a fixed in body 1
+        res.append(float(d @ a))
+        if need_J:
+            jac.append(a @ dV + np.cross(a, d) @ Jw1)
+        if motion is not None:
+            wa = np.cross(w1, a)
+            gam.append(float((a2 - a1) @ a + 2.0 * (v2 - v1) @ wa
+                             + d @ (np.cross(al1, a) + np.cross(w1, wa))))
+
+    t = rec.type
+    if t is JointType.SPHERIC:
+        pos3()
+    elif t is JointType.UNIVERSAL:
+        pos3(); dot(z1, z2)
+    elif t is JointType.REVOLUTE:
+        pos3(); dot(z1, x2); dot(z1, y2)
+    elif t is JointType.CYLINDRIC:
+        offset(x1); offset(y1); dot(z1, x2); dot(z1, y2)
+    elif t is JointType.PRISMATIC:
+        offset(x1); offset(y1); dot(z1, x2); dot(z1, y2); dot(x1, y2)
+    elif t is JointType.PLANAR:
+        offset(z1); dot(z1, x2); dot(z1, y2)
+    elif t is JointType.RIGID:
+        pos3(); dot(y1, z2); dot(z1, x2); dot(x1, y2)
+    elif t is JointType.SCREW:
+        offset(x1); offset(y1); dot(z1, x2); dot(z1, y2)
+        pitch = rec.joint.pitch
+        # theta = atan2(A, B), A = y1.x2, B = x1.x2 ; row = d.z1 - pitch*theta
+        n0 = len(res)
+        dot(y1, x2); dot(x1, x2); offset(z1)
+        A, B, s = res[n0], res[n0 + 1], res[n0 + 2]
+        N = A * A + B * B
+        th = float(np.arctan2(A, B))
+        th += 2.0 * np.pi * np.round((s / pitch - th) / (2.0 * np.pi))
+        row = s - pitch * th
+        del res[n0:]
+        res.append(row)
+        if need_J:
+            JA, JB, Js = jac[n0], jac[n0 + 1], jac[n0 + 2]
+            del jac[n0:]
+            jac.append(Js - pitch * (B * JA - A * JB) / N)
+        if motion is not None:
+            gA, gB, gs = gam[n0], gam[n0 + 1], gam[n0 + 2]
+            del gam[n0:]
+            nA, nB = np.cross(y1, x2), np.cross(x1, x2)
+            Ad, Bd = float(nA @ (w1 - w2)), float(nB @ (w1 - w2))
+            thd = (B * Ad - A * Bd) / N
+            gth = (B * gA - A * gB) / N - 2.0 * thd * (A * Ad + B * Bd) / N
+            gam.append(gs - pitch * gth)
+    return res, jac, gam
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise cross product of (n, 3) arrays (np.cross is slow for small inputs)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+@dataclass(frozen=True, slots=True)
+class _RowPlan:
+    """Index arrays that evaluate every closure row of a model in a few vectorised numpy calls.
+    pos rows: (row, pair, component); dot rows: (row, pair, axis on J1, axis on J2);
+    offset rows: (row, pair, axis on J1); screw joints: evaluated one by one."""
+
+    pos: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]
+    dot: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]
+    off: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]
+    screws: tuple[tuple[int, int], ...]   # (cut index, first row)
+    frames: tuple[int, ...]
+
+
+_X, _Y, _Z = 0, 1, 2
+_ROW_SPECS: dict[JointType, list[tuple[str, int, int]]] = {
+    JointType.SPHERIC: [("pos", 0, 0), ("pos", 1, 0), ("pos", 2, 0)],
+    JointType.UNIVERSAL: [("pos", 0, 0), ("pos", 1, 0), ("pos", 2, 0), ("dot", _Z, _Z)],
+    JointType.REVOLUTE: [("pos", 0, 0), ("pos", 1, 0), ("pos", 2, 0), ("dot", _Z, _X), ("dot", _Z, _Y)],
+    JointType.CYLINDRIC: [("off", _X, 0), ("off", _Y, 0), ("dot", _Z, _X), ("dot", _Z, _Y)],
+    JointType.PRISMATIC: [("off", _X, 0), ("off", _Y, 0), ("dot", _Z, _X), ("dot", _Z, _Y), ("dot", _X, _Y)],
+    JointType.PLANAR: [("off", _Z, 0), ("dot", _Z, _X), ("dot", _Z, _Y)],
+    JointType.RIGID: [("pos", 0, 0), ("pos", 1, 0), ("pos", 2, 0), ("dot", _Y, _Z), ("dot", _Z, _X),
+                      ("dot", _X, _Y)],
+    JointType.SCREW: [("off", _X, 0), ("off", _Y, 0), ("dot", _Z, _X), ("dot", _Z, _Y), ("screw", 0, 0)],
+}
+
+
+def _row_plan(model: Model) -> _RowPlan:
+    cached = model.cache.get("row_plan")
+    if cached is not None:
+        return cached  # type: ignore[no-any-return]
+    pos: list[tuple[int, int, int]] = []
+    dot: list[tuple[int, int, int, int]] = []
+    off: list[tuple[int, int, int]] = []
+    screws: list[tuple[int, int]] = []
+    frames: list[int] = []
+    row = 0
+    for k, rec in enumerate(model.cut_records):
+        frames += [rec.frame1, rec.frame2]
+        for kind, a, b in _ROW_SPECS[rec.type]:
+            if kind == "pos":
+                pos.append((row, k, a))
+            elif kind == "dot":
+                dot.append((row, k, a, b))
+            elif kind == "off":
+                off.append((row, k, a))
+            else:
+                screws.append((k, row))
+            row += 1
+    as_idx = lambda rows, n: tuple(np.array([r[i] for r in rows], dtype=np.int64) for i in range(n))  # noqa: E731
+    plan = _RowPlan(as_idx(pos, 3), as_idx(dot, 4), as_idx(off, 3), tuple(screws), tuple(frames))  # type: ignore[arg-type]
+    model.cache["row_plan"] = plan
+    return plan
+
+
+def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
+              ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+    m = model.n_constraints
+    nv = model.nv
+    if m == 0:
+        return np.zeros(0), np.zeros((0, nv)), (np.zeros(0) if v is not None else None)
+    plan = _row_plan(model)
+    frames = list(plan.frames)
+    if need_J:
+        p, R, J = model.tree.frame_jacobians(q, frames)
+    else:
+        p, R = model.tree.frame_poses(q, frames)
+        J = None
+    motion = model.tree.frame_motion(q, v, frames) if v is not None else None
+    res = np.empty(m)
+    jac = np.empty((m, nv)) if need_J else None
+    gam = np.empty(m) if v is not None else None
+    p1, p2, R1, R2 = p[0::2], p[1::2], R[0::2], R[1::2]
+    if need_J:
+        assert J is not None
+        Jv1, Jw1, Jv2, Jw2 = J[0::2, :3], J[0::2, 3:], J[1::2, :3], J[1::2, 3:]
+    if motion is not None:
+        lin, ang, acc, alpha = motion
+        v1, v2, w1, w2 = lin[0::2], lin[1::2], ang[0::2], ang[1::2]
+        a1, a2, al1, al2 = acc[0::2], acc[1::2], alpha[0::2], alpha[1::2]
+    rows, k, c = plan.pos
+    if rows.size:
+        res[rows] = p1[k, c] - p2[k, c]
+        if jac is not None:
+            jac[rows] = Jv1[k, c] - Jv2[k, c]
+        if gam is not None:
+            gam[rows] = a1[k, c] - a2[k, c]
+    rows, k, ia, ib = plan.dot
+    if rows.size:
+        A = R1[k, :, ia]
+        B = R2[k, :, ib]
+        res[rows] = np.einsum("ij,ij->i", A, B)
+        N = _cross(A, B)
+        if jac is not None:
+            jac[rows] = np.einsum("ij,ijk->ik", N, Jw1[k] - Jw2[k])
+        if gam is not None:
+            dN = _cross(_cross(w1[k], A), B) + _cross(A, _cross(w2[k], B))
+            gam[rows] = np.einsum("ij,ij->i", N, al1[k] - al2[k]) + np.einsum("ij,ij->i", dN, w1[k] - w2[k])
+    rows, k, ia = plan.off
+    if rows.size:
+        A = R1[k, :, ia]
+        d = p2[k] - p1[k]
+        res[rows] = np.einsum("ij,ij->i", d, A)
+        if jac is not None:
+            jac[rows] = (np.einsum("ij,ijk->ik", A, Jv2[k] - Jv1[k])
+                         + np.einsum("ij,ijk->ik", _cross(A, d), Jw1[k]))
+        if gam is not None:
+            wa = _cross(w1[k], A)
+            gam[rows] = (np.einsum("ij,ij->i", a2[k] - a1[k], A) + 2.0 * np.einsum("ij,ij->i", v2[k] - v1[k], wa)
+                         + np.einsum("ij,ij->i", d, _cross(al1[k], A) + _cross(w1[k], wa)))
+    if plan.screws:
+        st = _FrameState(p, R, J)
+        for kk, row in plan.screws:
+            r_, j_, g_ = _rows_for_cut(model.cut_records[kk], kk, st, need_J, motion)
+            res[row] = r_[-1]
+            if jac is not None:
+                jac[row] = j_[-1]
+            if gam is not None:
+                gam[row] = g_[-1]
+    return res, jac, gam
+
+
+def constraint_residual(model: Model, q: FloatArray) -> FloatArray:
+    """Stacked closure residual Phi(q), shape (model.n_constraints,) [m | -] (rows per cut joint
+    in the order of ``model.cut_records``; see the module docstring)."""
+    q = model.check_configuration(q)
+    return _evaluate(model, q, False, None)[0]
+
+
+def constraint_jacobian(model: Model, q: FloatArray) -> FloatArray:
+    """Exact Jacobian Phi_q of the closure residual w.r.t. the tangent space, shape (m, nv)."""
+    q = model.check_configuration(q)
+    J = _evaluate(model, q, True, None)[1]
+    assert J is not None
+    return J
+
+
+def residual_and_jacobian(model: Model, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Phi(q) (m,) and Phi_q (m, nv) from one kinematics pass."""
+    r, J, _ = _evaluate(model, q, True, None)
+    assert J is not None
+    return r, J
+
+
+def constraint_drift(model: Model, q: FloatArray, v: FloatArray) -> FloatArray:
+    """gamma = d(Phi_q)/dt v, shape (m,): the closure acceleration is Phi_q a + gamma."""
+    q = model.check_configuration(q)
+    v = model.check_velocity(v)
+    g = _evaluate(model, q, False, v)[2]
+    assert g is not None
+    return g
+
+
+# ---------------------------------------------------------------------- joint variables
+def joint_values(model: Model, q: FloatArray) -> dict[str, FloatArray]:
+    """Every named joint's variables (SI: rad, m), in the joint's own convention (link 1 to
+    link 2, see :mod:`linkage.model`), whatever the spanning tree. Tree joints whose variables
+    are Pinocchio coordinates report them unwrapped; the others are read from the relative pose
+    of the two element frames (angles in (-pi, pi])."""
+    q = model.check_configuration(q)
+    frames: list[int] = []
+    for r in model.records:
+        frames += [r.frame1, r.frame2]
+    p, R = model.tree.frame_poses(q, frames)
+    out: dict[str, FloatArray] = {}
+    for k, r in enumerate(model.records):
+        if r.linear_in_q:
+            n = r.type.dof
+            x = q[r.idx_q:r.idx_q + n].copy()
+            out[r.name] = x[::-1].copy() if (r.type is JointType.UNIVERSAL and r.reversed) else x
+            continue
+        R12 = R[2 * k].T @ R[2 * k + 1]
+        p12 = R[2 * k].T @ (p[2 * k + 1] - p[2 * k])
+        out[r.name] = joint_variables(r.type, R12, p12, r.joint.pitch)[0]
+    return out
+
+
+def joint_variable_rows(model: Model, q: FloatArray, names: Sequence[str]
+                        ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Values (k,), Jacobian (k, nv) and angle mask (k,) of the variables of the named joints,
+    stacked in the given order (all variables of each joint)."""
+    recs = [model.record(n) for n in names]
+    vals: list[float] = []
+    rows: list[FloatArray] = []
+    is_angle: list[bool] = []
+    general = [r for r in recs if not r.linear_in_q]
+    gstate: dict[str, tuple[FloatArray, FloatArray]] = {}
+    if general:
+        frames: list[int] = []
+        for r in general:
+            frames += [r.frame1, r.frame2]
+        p, R, J = model.tree.frame_jacobians(q, frames)
+        for k, r in enumerate(general):
+            p1, p2, R1, R2 = p[2 * k], p[2 * k + 1], R[2 * k], R[2 * k + 1]
+            J1, J2 = J[2 * k], J[2 * k + 1]
+            R12 = R1.T @ R2
+            p12 = R1.T @ (p2 - p1)
+            x, D = joint_variables(r.type, R12, p12, r.joint.pitch)
+            # relative twist of J2 w.r.t. J1 in J2 axes: [R2^T (v2 - v1 - w1 x (p2 - p1)); R2^T (w2 - w1)]
+            d = p2 - p1
+            cross_d = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+            Vlin = R2.T @ (J2[:3] - J1[:3] + cross_d @ J1[3:])
+            Vang = R2.T @ (J2[3:] - J1[3:])
+            gstate[r.name] = (x, D @ np.vstack([Vlin, Vang]))
+    for r in recs:
+        kinds = r.type.variable_kinds
+        if r.linear_in_q:
+            n = r.type.dof
+            x = q[r.idx_q:r.idx_q + n]
+            order = list(range(n))[::-1] if (r.type is JointType.UNIVERSAL and r.reversed) else list(range(n))
+            for k in order:
+                row = np.zeros(model.nv)
+                row[r.idx_v + k] = 1.0
+                rows.append(row)
+                vals.append(float(x[k]))
+        else:
+            x, Jx = gstate[r.name]
+            vals.extend(x)
+            rows.extend(Jx)
+        is_angle.extend(kd == "angle" for kd in kinds)
+    return np.array(vals), np.array(rows).reshape(len(vals), model.nv), np.array(is_angle, dtype=bool)
+
+
+def loop_of_row(model: Model, row: int) -> str:
+    """Name of the cut joint (and so of the loop) that owns closure row ``row``."""
+    for r in model.cut_records:
+        if r.row_offset <= row < r.row_offset + r.type.constraint_rows:
+            return r.name
+    raise IndexError(row)
+
+
+def scaled(model: Model, residual: FloatArray | None = None, jacobian: FloatArray | None = None
+           ) -> tuple[FloatArray | None, FloatArray | None]:
+    """Unit-free residual / Jacobian: length rows divided by the model's length scale L, and
+    length columns multiplied by L (so rank and tolerances do not depend on the unit of length)."""
+    L = model.length_scale
+    rs = np.where(model.row_is_length, 1.0 / L, 1.0)
+    r = None if residual is None else residual * rs
+    J = None
+    if jacobian is not None:
+        cs = np.where(model.col_is_length, L, 1.0)
+        J = jacobian * rs[:, None] * cs[None, :]
+    return r, J
+
+
+__all__ = ["constraint_residual", "constraint_jacobian", "constraint_drift", "residual_and_jacobian",
+           "joint_values", "joint_variable_rows", "loop_of_row", "scaled"]

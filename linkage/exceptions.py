@@ -1,0 +1,76 @@
+"""The arthrolab exception hierarchy (used by linkage, knee_models and lowerlimb)."""
+from __future__ import annotations
+
+from typing import Any
+
+
+class ArthroError(Exception):
+    """Base of every error raised by the arthrolab packages."""
+
+
+class ModelError(ArthroError, ValueError):
+    """Malformed model: unknown or duplicate name, bad inertia, dangling body, bad frame."""
+
+
+class TopologyError(ModelError):
+    """The connectivity of the mechanism is not usable (e.g. a body not connected to ground)."""
+
+
+class DeckError(ModelError):
+    """Malformed IMP-style input deck; carries the line number and the statement."""
+
+    def __init__(self, message: str, *, line: int | None = None, statement: str | None = None,
+                 source: str | None = None) -> None:
+        where = ""
+        if source:
+            where += f"{source}:"
+        if line is not None:
+            where += f"line {line}: "
+        elif where:
+            where += " "
+        text = f"{where}{message}"
+        if statement:
+            text += f"\n    {statement.strip()}"
+        super().__init__(text)
+        self.line = line
+        self.statement = statement
+        self.source = source
+
+
+class DataError(ArthroError, ValueError):
+    """Bad numerical input data: NaN, wrong shape, unknown column, unreadable file."""
+
+
+class ConvergenceError(ArthroError, RuntimeError):
+    """An iterative analysis did not converge; ``result`` holds the failed result."""
+
+    def __init__(self, message: str, result: Any = None) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+class ClosureError(ConvergenceError):
+    """Position closure failed; the result carries the residual and the loop that would not close."""
+
+
+class SingularConfigurationError(ConvergenceError):
+    """A configuration where the requested quantity is not defined (toggle, branch point)."""
+
+
+class InfeasibleDistributionError(ConvergenceError):
+    """A muscle-force distribution problem has no solution inside its bounds."""
+
+
+class SolverNotFoundError(ArthroError, LookupError):
+    """An unknown backend name was requested; the message lists the available ones."""
+
+
+class ConvergenceWarning(UserWarning):
+    """An analysis returned a result whose status is not converged."""
+
+
+__all__ = [
+    "ArthroError", "ModelError", "TopologyError", "DeckError", "DataError", "ConvergenceError",
+    "ClosureError", "SingularConfigurationError", "InfeasibleDistributionError",
+    "SolverNotFoundError", "ConvergenceWarning",
+]
