@@ -13,3 +13,4 @@ from .analysis import (AccelerationResult, ClosureOptions, ClosureResult, Mobili
                        close_loops, grubler_kutzbach, mobility, sweep, topology, velocity)
 from .analysis import ExternalWrench, InverseDynamicsResult, inverse_dynamics
 from .constraints import joint_variable_rows
+from .constraints import body_poses, point_positions

@@ -392,4 +392,27 @@ def scaled(model: Model, residual: FloatArray | None = None, jacobian: FloatArra
 
 
 __all__ = ["constraint_residual", "constraint_jacobian", "constraint_drift", "residual_and_jacobian",
-           "joint_values", "joint_variable_rows", "loop_of_row", "scaled"]
+           "joint_values", "joint_variable_rows", "loop_of_row", "scaled", "point_positions", "body_poses"]
+
+
+def point_positions(model: Model, q: FloatArray, names: Sequence[str] | None = None) -> dict[str, FloatArray]:
+    """World coordinates (3,) [m] of the named points (default: all) at configuration q."""
+    q = model.check_configuration(q)
+    names = list(model.point_frames) if names is None else list(names)
+    frames = [model.frame_of_point(n) for n in names]
+    if not frames:
+        return {}
+    p, _ = model.tree.frame_poses(q, frames)
+    return {n: p[k].copy() for k, n in enumerate(names)}
+
+
+def body_poses(model: Model, q: FloatArray) -> dict[str, tuple[FloatArray, FloatArray]]:
+    """World rotation (3, 3) and origin (3,) [m] of every body frame at configuration q."""
+    q = model.check_configuration(q)
+    placements = model.tree.joint_placements(q)
+    out = {}
+    for name, jid in model.body_joint.items():
+        R, p = placements[jid]
+        X = model.body_placement[name]
+        out[name] = (R @ X.rotation, R @ X.translation + p)
+    return out

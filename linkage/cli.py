@@ -1,0 +1,169 @@
+"""Subcommands of ``linkage`` for the ``arthrolab`` command: mobility, position, run.
+
+Units at this edge: angles on the command line and in the output are in degrees; translations
+in deck length units (``--length-unit`` metres per deck unit, default 1: the deck is in metres);
+angular rates rad/s (IMP's convention).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+import numpy as np
+
+from .analysis import close_loops, mobility, sweep
+from .compiled import Model, compile_linkage
+from .exceptions import ModelError
+
+
+def _emit(document: Any) -> None:
+    json.dump(document, sys.stdout, indent=2, allow_nan=False)
+    sys.stdout.write("\n")
+
+
+def _load(args: argparse.Namespace) -> tuple[Any, Model]:
+    from .io.imp import read_deck
+    deck = read_deck(args.deck, length_unit_m=args.length_unit)
+    return deck, compile_linkage(deck.linkage)
+
+
+def to_deck_units(model: Model, joint: str, values: np.ndarray, length_unit_m: float) -> list[float]:
+    """Joint variables SI -> deck units (degrees for angles, deck length units)."""
+    kinds = model.record(joint).type.variable_kinds
+    return [float(np.degrees(v)) if k == "angle" else float(v / length_unit_m) for v, k in zip(values, kinds)]
+
+
+def from_deck_units(model: Model, joint: str, values: list[float], length_unit_m: float) -> np.ndarray:
+    """Joint variables deck units -> SI."""
+    kinds = model.record(joint).type.variable_kinds
+    if len(values) != len(kinds):
+        raise ModelError(f"joint {joint!r} has {len(kinds)} variables, got {len(values)} values")
+    return np.array([np.radians(v) if k == "angle" else v * length_unit_m for v, k in zip(values, kinds)])
+
+
+def _joints_document(model: Model, joints: dict[str, np.ndarray], length_unit_m: float) -> dict[str, list[float]]:
+    return {name: to_deck_units(model, name, np.atleast_1d(val), length_unit_m) for name, val in joints.items()}
+
+
+def _parse_set(model: Model, items: list[str], length_unit_m: float) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ModelError(f"--set expects JOINT=VALUE[,VALUE...], got {item!r}")
+        name, text = item.split("=", 1)
+        try:
+            vals = [float(x) for x in text.split(",")]
+        except ValueError:
+            raise ModelError(f"--set {name}: not a number in {text!r}") from None
+        out[name.strip()] = from_deck_units(model, name.strip(), vals, length_unit_m)
+    return out
+
+
+def cmd_mobility(args: argparse.Namespace) -> int:
+    deck, model = _load(args)
+    closed = close_loops(model)
+    closed.raise_if_failed()
+    mob = mobility(model, closed.q)
+    doc = mob.as_dict()
+    doc["closure_iterations"] = closed.iterations
+    doc["deck"] = str(args.deck)
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"{model.name}: {mob.links} links, {mob.joints} joints, {mob.loops} independent loops")
+        for k, loop in enumerate(mob.loop_joints, 1):
+            print(f"  loop {k}: {' - '.join(loop)}")
+        print(f"Grubler-Kutzbach spatial count: {mob.grubler_spatial}"
+              + (f", planar count: {mob.grubler_planar}" if mob.grubler_planar is not None else ""))
+        print(f"mobility (rank-based): {mob.mobility}, finite: {mob.finite_mobility}, "
+              f"redundant constraints: {mob.redundant_constraints}, idle freedoms: {mob.idle_freedoms}"
+              + (" [SINGULAR]" if mob.singular else ""))
+        print(f"closure residual {mob.closure_residual:.2e} after {closed.iterations} iterations")
+    return 0
+
+
+def cmd_position(args: argparse.Namespace) -> int:
+    deck, model = _load(args)
+    unit = args.length_unit
+    fixed = _parse_set(model, args.set, unit)
+    if args.sweep:
+        joint, start, stop, step = args.sweep[0], *map(float, args.sweep[1:])
+        if step == 0 or (stop - start) * step < 0:
+            raise ModelError(f"--sweep {joint}: STEP must be non-zero and point from START to STOP")
+        n = int(np.floor((stop - start) / step + 1e-9)) + 1
+        vals_deck = start + step * np.arange(n)
+        values = np.array([from_deck_units(model, joint, [v], unit)[0] for v in vals_deck])
+        res = sweep(model, joint, values, fixed_inputs=fixed)
+        series = res.joints
+        doc = {
+            "status": res.status.value, "iterations": res.iterations.tolist(),
+            "residual": float(np.max(res.residual_norm)) if res.residual_norm.size else None,
+            "residuals": res.residual_norm.tolist(), "sweep_joint": joint,
+            "values": [to_deck_units(model, joint, np.array([v]), unit)[0] for v in res.values],
+            "joints": {name: [to_deck_units(model, name, row, unit) for row in arr] for name, arr in series.items()},
+            "stopped_at": None if res.stopped_at is None else to_deck_units(model, joint, np.array([res.stopped_at]), unit)[0],
+            "reason": res.reason, "wall_time_s": res.wall_time_s,
+        }
+        ok = res.completed
+        if not args.json:
+            print(f"sweep of {joint}: {len(res.values)} positions, status {res.status.value}; {res.reason}")
+            names = list(series)
+            print("  ".join(f"{n:>12s}" for n in names))
+            for k in range(len(res.values)):
+                print("  ".join(f"{to_deck_units(model, n, series[n][k], unit)[0]:12.5f}" for n in names))
+    else:
+        res1 = close_loops(model, inputs=fixed)
+        doc = {"status": res1.status.value, "iterations": res1.iterations, "residual": res1.residual_norm,
+               "worst_loop": res1.worst_loop, "message": res1.message,
+               "joints": _joints_document(model, res1.joints, unit)}
+        ok = res1.converged
+        if not args.json:
+            print(f"closure {res1.status.value} in {res1.iterations} iterations, residual {res1.residual_norm:.2e}")
+            for name, vals in doc["joints"].items():
+                print(f"  {name:12s} " + " ".join(f"{v:12.5f}" for v in vals))
+    if args.json:
+        _emit(doc)
+    return 0 if ok else 1
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .io.imp import read_deck, run_deck
+    deck = read_deck(args.deck, length_unit_m=args.length_unit)
+
+    def progress(k: int, n: int) -> None:
+        print(f"\r[{'#' * int(30 * k / max(n, 1)):<30s}] {k}/{n} positions", end="", file=sys.stderr)
+        if k == n:
+            print(file=sys.stderr)
+
+    result = run_deck(deck, progress=progress)
+    doc = result.as_dict()
+    if args.json:
+        _emit(doc)
+    else:
+        print(result.summary() if hasattr(result, "summary") else json.dumps(doc, indent=2))
+    return 0 if doc.get("status", "converged") == "converged" else 1
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("deck", help="IMP-style input deck (.imp)")
+    p.add_argument("--length-unit", type=float, default=1.0, metavar="M",
+                   help="metres per deck length unit (default 1: the deck is in metres; 0.0254 for inches)")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+
+
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    p = sub.add_parser("mobility", help="topology, Grubler count and rank-based mobility of a deck")
+    _common(p)
+    p.set_defaults(func=cmd_mobility)
+    p = sub.add_parser("position", help="close the loops of a deck (optionally holding joints, or sweeping one)")
+    _common(p)
+    p.add_argument("--set", action="append", default=[], metavar="JOINT=VALUE",
+                   help="hold a joint (degrees / deck length units; several values comma-separated)")
+    p.add_argument("--sweep", nargs=4, metavar=("JOINT", "START", "STOP", "STEP"),
+                   help="sweep a one-variable joint from START to STOP by STEP (degrees / deck units)")
+    p.set_defaults(func=cmd_position)
+    p = sub.add_parser("run", help="do what the deck's own statements ask (EXECUTE, PRINT, LIST)")
+    _common(p)
+    p.set_defaults(func=cmd_run)
