@@ -100,7 +100,7 @@ class MobilityResult:
     message: str = ""
 
     def __post_init__(self) -> None:
-        freeze_arrays(self, "singular_values")
+        freeze_arrays(self, "singular_values", "plane_normal")
 
     def as_dict(self) -> dict[str, object]:
         return {

@@ -1,0 +1,1559 @@
+"""Reader, runner and writer of IMP-style input decks (IMP-2000 with the IMP-75 spellings).
+
+The language is described in ``IMP_LANGUAGE.md`` (the project's reference, built from the IMP
+user's manual of IMP-2000/IMP-2009 and the IMP-75 knee deck); section numbers below refer to it.
+
+Units (section 1). Conversion to SI happens here, once:
+
+* lengths in the deck are multiplied by ``length_unit_m`` to give metres (``0.0254`` for a deck
+  in inches);
+* angles in the deck (joint positions, increments, ``DATA PAIR``, ``DATA MOTION``) are degrees
+  and become radians;
+* angular rates (``DATA VELOCITY``, ``DATA ACCEL``) are already rad/s and rad/s^2, as IMP says;
+  translational rates are length/s and length/s^2 and are multiplied by ``length_unit_m``;
+* a ``SCREW`` variable is IMP's slide distance along +w, whereas the variable of our screw joint
+  is its angle: a distance d [deck length] becomes theta = d * length_unit_m / pitch, with
+  pitch = lead * length_unit_m / (2 pi) [m/rad] from ``DATA SCREW(j) = lead`` (length per turn,
+  its sign giving the hand).
+
+Reports (:class:`DeckRun`) go back to deck units: degrees, deck lengths, rad/s, length/s.
+
+Mapping of the joint statements (section 2) onto :class:`linkage.model.JointType`: REVOLUTE /
+REVLUT / XPIN / YPIN / ZPIN -> revolute, PRISM / XSLIDE / YSLIDE / ZSLIDE -> prismatic, SCREW ->
+screw, CYLINDER / CYLNDR -> cylindric, UJOINT -> universal, PLANE and FLAT -> planar (a FLAT
+joint's variables are reported in PLANE's convention, and the reader warns), SPHERE -> spheric,
+RIGID -> rigid. The pin or slide axis of the X and Y types (u or v) becomes the z axis of our
+element frame by a cyclic permutation of the axes, so the variables keep their IMP meaning.
+GEAR, CAM, SLOT, OPEN, BEVEL and RACK raise :class:`~linkage.exceptions.DeckError`.
+
+Extensions and choices, stated rather than guessed: names may contain ``_`` (IMP-2000 would
+reject it; :func:`write_deck` emits the names of a Python-built linkage as they are); names are
+kept whole, and two names of one kind that share their first four characters (the same name to
+IMP-2000) draw a warning; ``DATA SPHERE(j) = P1`` gives both element frames parallel to the
+global axes (IMP leaves the choice to itself).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import warnings
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..analysis import (ClosureResult, MobilityOptions, MobilityResult, SweepResult, acceleration,
+                        close_loops, mobility, sweep, velocity)
+from ..compiled import Model, compile_linkage
+from ..constraints import joint_values
+from ..exceptions import DeckError, ModelError
+from ..joints import joint_motion, joint_variables
+from ..model import Joint, JointType, Linkage, LinkageBuilder
+from ..results import SolverStatus, freeze_arrays
+from ..spatial import Pose, frame_from_three_points
+
+FloatArray = NDArray[np.float64]
+
+#: Columns read per line (section 1).
+COLUMNS = 72
+#: IMP's limit of words and numbers in one statement (the code allows 36 tokens).
+MAX_TOKENS = 36
+
+
+class DeckWarning(UserWarning):
+    """A deck is readable but probably not what its author meant (IMP would warn too)."""
+
+
+# ---------------------------------------------------------------------- keywords
+_KEYWORD_LIST = (
+    "ABS ACCEL ALL BASE BEVEL BODY CAM CLEAR CONTACT CYLINDER DAMPER DATA DELETE DENSITY DRAW "
+    "DYNAMICS END EQUILIB EXECUTE FIND FLAT FORCE FREQUENCY GEAR GRAVITY GROUND HEADING HOLD IC "
+    "IDENTIFY IMPACT INDETERM INERTIA INPUT LINK LIST MASS MOTION NONE OPEN PAIR PLANE PLOT POINT "
+    "POSITION PRINT PRISM RACK RECALL REMARK RESET RETURN REVOLUTE RIGID SCREW SHAPE SLOT SOLID "
+    "SPHERE SPRING STORE SYSTEM TABLE TIME TITLE TORQUE UJOINT UNIT VALUE VELOCITY XPIN XSLIDE "
+    "YPIN YSLIDE ZERO ZPIN ZSLIDE").split()
+_KEYWORDS: Mapping[str, str] = MappingProxyType({k[:4]: k for k in _KEYWORD_LIST if k != "BASE"})
+#: IMP-75 spellings that the 4-character rule would not find (section 1, dialect map).
+_IMP75: Mapping[str, str] = MappingProxyType({"REVLUT": "REVOLUTE", "CYLNDR": "CYLINDER"})
+#: Keywords that may stand where a name is expected; names starting like them are ambiguous.
+_CONTEXT_KEYWORDS = frozenset({"LINK", "BODY", "ABS", "ALL", "NONE"})
+
+#: Joint statement -> (joint type, axis family: "X", "Y" or "Z" for the global-axis types).
+_JOINT_KEYWORDS: Mapping[str, tuple[JointType, str]] = MappingProxyType({
+    "REVOLUTE": (JointType.REVOLUTE, ""), "XPIN": (JointType.REVOLUTE, "X"),
+    "YPIN": (JointType.REVOLUTE, "Y"), "ZPIN": (JointType.REVOLUTE, "Z"),
+    "PRISM": (JointType.PRISMATIC, ""), "XSLIDE": (JointType.PRISMATIC, "X"),
+    "YSLIDE": (JointType.PRISMATIC, "Y"), "ZSLIDE": (JointType.PRISMATIC, "Z"),
+    "SCREW": (JointType.SCREW, ""), "CYLINDER": (JointType.CYLINDRIC, ""),
+    "UJOINT": (JointType.UNIVERSAL, ""), "FLAT": (JointType.PLANAR, ""),
+    "PLANE": (JointType.PLANAR, ""), "SPHERE": (JointType.SPHERIC, ""),
+    "RIGID": (JointType.RIGID, ""),
+})
+_UNSUPPORTED_JOINTS = frozenset({"GEAR", "CAM", "SLOT", "OPEN", "BEVEL", "RACK"})
+_FORCE_KEYWORDS = frozenset({"SPRING", "DAMPER", "FORCE", "TORQUE"})
+_DATA_FORCE_KEYWORDS = frozenset({"SPRING", "DAMPER", "FORCE", "TORQUE", "MASS", "INERTIA",
+                                  "GRAVITY", "TIME", "IC"})
+_ZERO_KINDS = frozenset({"DATA", "POSITION", "EQUILIB", "SYSTEM", "INERTIA", "SPRING", "INDETERM",
+                         "FORCE", "ZERO"})
+_REQUEST_OBJECTS = frozenset({"VALUE", "POSITION", "VELOCITY", "ACCEL", "FORCE", "HEADING",
+                              "INPUT", "FREQUENCY", "DYNAMICS"})
+
+#: Rotation taking IMP's element axes to ours for the X and Y families: our (x, y, z) is IMP's
+#: (v, w, u) for X types and (w, u, v) for Y types, so the pin / slide axis is our z.
+_AXIS_POST: Mapping[str, FloatArray] = MappingProxyType({
+    "X": np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+    "Y": np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]),
+})
+_GLOBAL_AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]),
+                "Z": np.array([0.0, 0.0, 1.0])}
+#: Second axis of the global-axis shortcuts when its point is left out (section 3.3).
+_DEFAULT_SECOND = {"X": np.array([0.0, 1.0, 0.0]), "Y": np.array([0.0, 0.0, 1.0]),
+                   "Z": np.array([1.0, 0.0, 0.0])}
+
+
+def _keyword(word: str) -> str | None:
+    """Canonical keyword of ``word`` (4-character rule, plus the IMP-75 spellings), or None."""
+    up = word.upper()
+    if up in _IMP75:
+        return _IMP75[up]
+    return _KEYWORDS.get(up[:4])
+
+
+# ---------------------------------------------------------------------- lexical level
+@dataclass(frozen=True, slots=True)
+class Statement:
+    """One statement after continuation: ``line`` is its first line (1-based)."""
+
+    line: int
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class _Token:
+    text: str
+    value: float | None          # None for a word
+
+    @property
+    def is_number(self) -> bool:
+        return self.value is not None
+
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_WORD = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+_SEPARATORS = frozenset(",;/=(+-*@:")
+
+
+def split_statements(text: str) -> list[Statement]:
+    """Cut ``text`` into statements: columns 1-72, ``$`` continues, ``$$`` ends (section 1).
+
+    Returns
+    -------
+    list of Statement
+        Blank statements are dropped; the text keeps what comes before each ``$``.
+    """
+    out: list[Statement] = []
+    buf = ""
+    start: int | None = None
+    for lineno, raw in enumerate(text.splitlines(), 1):
+        line = raw.replace("\t", " ")[:COLUMNS]
+        if start is None:
+            if not line.strip():
+                continue
+            start = lineno
+        cut = line.find("$")
+        if cut >= 0 and not line.startswith("$$", cut):
+            buf += line[:cut]
+            continue
+        buf += line if cut < 0 else line[:cut]
+        if buf.strip():
+            out.append(Statement(start, buf))
+        buf, start = "", None
+    if start is not None and buf.strip():
+        out.append(Statement(start, buf))
+    return out
+
+
+def tokenize(statement: Statement, *, source: str | None = None) -> list[_Token]:
+    """Words and numbers of one statement (separators, signs and implied zeros of section 1).
+
+    Raises
+    ------
+    DeckError
+        On a character that is neither a separator nor part of a word or a number, or on a
+        malformed number such as ``1.2.3`` or ``12AB``.
+    """
+    s = statement.text
+    tokens: list[_Token] = []
+    pending_sep = False
+    i = 0
+    while i < len(s):
+        c = s[i]
+        if c == " " or c == ")":
+            i += 1
+            continue
+        nxt = s[i + 1:i + 3]
+        starts_number = c.isdigit() or (c == "." and nxt[:1].isdigit()) or (
+            c in "+-" and (nxt[:1].isdigit() or (nxt[:1] == "." and nxt[1:2].isdigit())))
+        if starts_number:
+            m = _NUMBER.match(s, i)
+            assert m is not None
+            end = m.end()
+            if end < len(s) and (s[end].isalnum() or s[end] in "._"):
+                raise DeckError(f"malformed number {s[i:end + 1]!r}", line=statement.line,
+                                statement=s, source=source)
+            tokens.append(_Token(m.group(), float(m.group())))
+            i = end
+            pending_sep = False
+            continue
+        if c in _SEPARATORS:
+            if pending_sep and tokens:
+                tokens.append(_Token("0", 0.0))
+            pending_sep = True
+            i += 1
+            continue
+        m = _WORD.match(s, i)
+        if m is None:
+            raise DeckError(f"invalid character {c!r} in column {i + 1}", line=statement.line,
+                            statement=s, source=source)
+        tokens.append(_Token(m.group(), None))
+        i = m.end()
+        pending_sep = False
+    return tokens
+
+
+# ---------------------------------------------------------------------- deck records
+@dataclass(frozen=True, slots=True)
+class ForceStatement:
+    """A force, mass or mode statement kept for a later analysis (not analysed here).
+
+    ``keyword`` is e.g. ``"SPRING"``, ``"DATA SPRING"``, ``"UNIT MASS"``, ``"FIND EQUILIB"``;
+    ``items`` are its names (str) and numbers (float, in deck units) in order."""
+
+    keyword: str
+    items: tuple[str | float, ...]
+    line: int
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class Request:
+    """A ``PRINT``/``LIST``/``STORE``/``PLOT`` request: ``command``, ``object`` (POSITION,
+    VELOCITY, ACCEL, FORCE, VALUE, HEADING, ...), the ``names`` asked for (``"ALL"`` kept as
+    written), ``target`` (file name of ``STORE INPUT = file``) and the deck ``line``."""
+
+    command: str
+    object: str
+    names: tuple[str, ...]
+    line: int
+    target: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Tolerance:
+    """``ZERO(kind) = value[, steps]``."""
+
+    value: float
+    steps: int | None
+    line: int
+
+
+@dataclass(frozen=True)
+class Deck:
+    """A read deck. Values are SI unless said otherwise (see the module docstring).
+
+    Attributes
+    ----------
+    linkage : Linkage
+        Bodies, joints (deck order) and points; the ``DATA POSITION`` joints are its inputs.
+    title : str
+    inputs : mapping joint -> (start [rad | m], increment [rad | m], nsteps)
+    velocities, accelerations : mapping joint -> rate [rad/s | m/s], [rad/s^2 | m/s^2]
+    motions : mapping joint -> one value per variable [rad | m], None for ``NONE``
+    pairs : mapping joint -> design estimates from ``DATA PAIR`` [rad | m]
+    tolerances : mapping kind -> Tolerance (``ZERO`` statements, as written)
+    requests : tuple of Request
+    executes : int
+        Number of ``EXECUTE`` statements.
+    force_statements : tuple of ForceStatement
+    length_unit_m : float
+        Size of one deck length unit [m].
+    statement_lines : mapping ``"joint:JA"``, ``"link:CRNK"``, ``"point:PR"``,
+        ``"input:JA"``, ... -> the line that defined it
+    statements : tuple of Statement
+        Every statement read (after continuation), with its first line.
+    warnings : tuple of str
+        Every warning raised while reading (also issued as :class:`DeckWarning`).
+    source : str or None
+    """
+
+    linkage: Linkage
+    title: str
+    inputs: Mapping[str, tuple[float, float, int]]
+    velocities: Mapping[str, float]
+    accelerations: Mapping[str, float]
+    motions: Mapping[str, tuple[float | None, ...]]
+    pairs: Mapping[str, tuple[float, ...]]
+    tolerances: Mapping[str, Tolerance]
+    requests: tuple[Request, ...]
+    executes: int
+    force_statements: tuple[ForceStatement, ...]
+    length_unit_m: float
+    statement_lines: Mapping[str, int]
+    statements: tuple[Statement, ...] = ()
+    warnings: tuple[str, ...] = ()
+    source: str | None = None
+
+
+# ---------------------------------------------------------------------- parser state
+@dataclass
+class _JointDef:
+    name: str
+    keyword: str
+    type: JointType
+    family: str
+    link1: str
+    link2: str
+    line: int
+    frames: list[Pose | None] = field(default_factory=lambda: [None, None])  # IMP frames, link coords
+    lead: float | None = None
+
+    @property
+    def post(self) -> Pose:
+        """IMP element axes -> our element axes (identity except for X and Y families)."""
+        if self.family in _AXIS_POST:
+            return Pose(_AXIS_POST[self.family], np.zeros(3))
+        return Pose.identity()
+
+    def side(self, link: str) -> int:
+        return 0 if link == self.link1 else 1
+
+
+@dataclass
+class _PointDef:
+    name: str
+    link: str
+    line: int
+    position: FloatArray | None = None      # link coordinates [deck length]
+
+
+class _Parser:
+    """Holds the model while the statements are read in order (IMP's order rules need it)."""
+
+    def __init__(self, unit: float, source: str | None) -> None:
+        self.unit = unit
+        self.source = source
+        self.title = ""
+        self.ground: tuple[str, int] | None = None
+        self.links: dict[str, int] = {}                 # name -> first line
+        self.link_pose: dict[str, Pose] = {}            # X_GL [deck length], current
+        self.joints: dict[str, _JointDef] = {}
+        self.points: dict[str, _PointDef] = {}
+        self.raw_inputs: dict[str, tuple[float, float, int, int]] = {}
+        self.raw_rates: dict[str, dict[str, tuple[float, int]]] = {"VELOCITY": {}, "ACCEL": {}}
+        self.raw_motions: dict[str, tuple[tuple[float | None, ...], int]] = {}
+        self.raw_pairs: dict[str, tuple[tuple[float, ...], int]] = {}
+        self.tolerances: dict[str, Tolerance] = {}
+        self.requests: list[Request] = []
+        self.force: list[ForceStatement] = []
+        self.force_names: set[str] = set()
+        self.executes = 0
+        self.warnings: list[str] = []
+        self.stmt: Statement = Statement(0, "")
+
+    # -------------------------------------------------------------- errors and warnings
+    def error(self, message: str, line: int | None = None) -> DeckError:
+        st = self.stmt if line is None else None
+        return DeckError(message, line=self.stmt.line if line is None else line,
+                         statement=st.text if st else None, source=self.source)
+
+    def warn(self, message: str, line: int | None = None) -> None:
+        where = f"{self.source}:" if self.source else ""
+        text = f"{where}line {self.stmt.line if line is None else line}: {message}"
+        self.warnings.append(text)
+        warnings.warn(text, DeckWarning, stacklevel=4)
+
+    # -------------------------------------------------------------- small readers
+    def name(self, tok: _Token, what: str) -> str:
+        if tok.is_number:
+            raise self.error(f"expected a {what} name, found the number {tok.text}")
+        return tok.text
+
+    def numbers(self, toks: Sequence[_Token], n: int, what: str, *, pad: bool = True) -> list[float]:
+        """Exactly ``n`` numbers; missing trailing ones are zeros (with a warning, as IMP)."""
+        if len(toks) > n:
+            raise self.error(f"{what}: expected {n} numbers, got {len(toks)}")
+        out = []
+        for t in toks:
+            if t.value is None:
+                raise self.error(f"{what}: expected a number, found {t.text!r}")
+            out.append(t.value)
+        if len(out) < n:
+            if not pad:
+                raise self.error(f"{what}: expected {n} numbers, got {len(out)}")
+            self.warn(f"{what}: {n - len(out)} missing trailing number(s) taken as 0")
+            out += [0.0] * (n - len(out))
+        return out
+
+    def link(self, name: str) -> str:
+        if name not in self.links:
+            raise self.error(f"unknown link {name!r}; known: {sorted(self.links)}")
+        return name
+
+    def joint(self, name: str) -> _JointDef:
+        if name not in self.joints:
+            raise self.error(f"unknown joint {name!r}; known: {list(self.joints)}")
+        return self.joints[name]
+
+    def point(self, name: str) -> _PointDef:
+        if name not in self.points:
+            raise self.error(f"unknown point {name!r}; known: {list(self.points)}")
+        return self.points[name]
+
+    def define_link(self, name: str) -> None:
+        if name not in self.links:
+            self._check_context_name(name, "link")
+            self.links[name] = self.stmt.line
+            self.link_pose[name] = Pose.identity()
+
+    def _check_context_name(self, name: str, kind: str) -> None:
+        kw = _keyword(name)
+        if kw in _CONTEXT_KEYWORDS:
+            self.warn(f"{kind} name {name!r} begins like the keyword {kw}, which IMP forbids; "
+                      f"where both may stand it is read as the keyword")
+
+    def frame(self, points: Sequence[FloatArray], what: str) -> Pose:
+        try:
+            return frame_from_three_points(points[0], points[1], points[2], what=what)
+        except ModelError as e:
+            raise self.error(f"{what}: {e}") from e
+
+    def point_groups(self, toks: Sequence[_Token], max_groups: int, what: str) -> list[FloatArray]:
+        """Groups of three numbers or point names (global coordinates at this moment)."""
+        groups: list[FloatArray] = []
+        nums: list[float] = []
+        for t in toks:
+            if t.value is not None:
+                nums.append(t.value)
+                if len(nums) == 3:
+                    groups.append(np.array(nums))
+                    nums = []
+                continue
+            if nums:
+                raise self.error(f"{what}: point name {t.text!r} follows an incomplete group of "
+                                 f"numbers ({len(nums)} of 3)")
+            p = self.point(t.text)
+            if p.position is None:
+                raise self.error(f"{what}: point {t.text!r} has no DATA POINT yet")
+            groups.append(self.link_pose[p.link].act(p.position))
+        if nums:
+            self.warn(f"{what}: {3 - len(nums)} missing trailing number(s) taken as 0")
+            groups.append(np.array(nums + [0.0] * (3 - len(nums))))
+        if len(groups) > max_groups:
+            raise self.error(f"{what}: expected at most {max_groups} points "
+                             f"({3 * max_groups} numbers), got {len(groups)}")
+        return groups
+
+    # -------------------------------------------------------------- dispatch
+    def statement(self, st: Statement) -> bool:
+        """Read one statement; returns False at END."""
+        self.stmt = st
+        head = _WORD.match(st.text.lstrip())
+        kw = _keyword(head.group()) if head else None
+        if kw == "REMARK":
+            return True
+        if kw in ("TITLE", "SYSTEM"):
+            self._title(st.text)
+            return True
+        toks = tokenize(st, source=self.source)
+        if not toks or toks[0].is_number or kw is None:
+            raise self.error(f"unknown statement {(toks[0].text if toks else '')!r}")
+        if len(toks) > MAX_TOKENS:
+            self.warn(f"{len(toks)} words and numbers; IMP reads at most {MAX_TOKENS - 1}")
+        if kw == "STORE" and len(toks) > 1 and _keyword(toks[1].text) == "INPUT":
+            target = st.text.split("=", 1)[1].strip() if "=" in st.text else None
+            self.requests.append(Request("STORE", "INPUT", (), st.line, target))
+            return True
+        handler = self._handlers().get(kw)
+        if handler is None:
+            if kw in _UNSUPPORTED_JOINTS:
+                raise self.error(f"{kw} joints are not supported by this reader "
+                                 "(higher pairs and OPEN joints)")
+            raise self.error(f"unknown or unsupported statement {kw}")
+        return handler(kw, toks[1:])
+
+    def _handlers(self) -> dict[str, Callable[[str, list[_Token]], bool]]:
+        h: dict[str, Callable[[str, list[_Token]], bool]] = {
+            "GROUND": self._ground, "POINT": self._points, "DATA": self._data, "ZERO": self._zero,
+            "PRINT": self._request, "LIST": self._request, "STORE": self._request,
+            "PLOT": self._request, "EXECUTE": self._execute, "END": lambda kw, t: False,
+            "UNIT": self._force_record, "FIND": self._force_record,
+        }
+        for k in _JOINT_KEYWORDS:
+            h[k] = self._joint_statement
+        for k in _FORCE_KEYWORDS:
+            h[k] = self._force_element
+        return h
+
+    def _title(self, text: str) -> None:
+        body = text.split("=", 1)[1] if "=" in text else _WORD.sub("", text.lstrip(), count=1)
+        self.title = body.strip()
+        if len(self.title) > 63:
+            self.warn(f"title has {len(self.title)} characters; IMP keeps 63")
+
+    # -------------------------------------------------------------- topology statements
+    def _ground(self, kw: str, toks: list[_Token]) -> bool:
+        if len(toks) != 1:
+            raise self.error(f"GROUND = name: expected one link name, got {len(toks)} items")
+        name = self.name(toks[0], "link")
+        self.define_link(name)
+        if self.ground is not None:
+            self.warn(f"GROUND given again: {name!r} replaces {self.ground[0]!r} as the fixed link")
+        self.ground = (name, self.stmt.line)
+        return True
+
+    def _joint_statement(self, kw: str, toks: list[_Token]) -> bool:
+        if len(toks) != 3:
+            raise self.error(f"{kw}(link1, link2) = name: expected three names, got {len(toks)} items")
+        l1, l2, name = (self.name(t, w) for t, w in zip(toks, ("link", "link", "joint")))
+        if l1 == l2:
+            raise self.error(f"joint {name!r} joins link {l1!r} to itself")
+        self.define_link(l1)
+        self.define_link(l2)
+        if name in self.joints:
+            self.warn(f"joint name {name!r} reused: the joint of line {self.joints[name].line} is "
+                      "deleted (IMP rule), with its inputs")
+            self._delete_joint(name)
+        else:
+            self._check_context_name(name, "joint")
+        jt, family = _JOINT_KEYWORDS[kw]
+        if kw == "FLAT":
+            self.warn(f"FLAT joint {name!r} is read as a planar joint; its variables are reported "
+                      "as PLANE's (u, v of the link2 origin, angle u->u')")
+        self.joints[name] = _JointDef(name, kw, jt, family, l1, l2, self.stmt.line)
+        return True
+
+    def _delete_joint(self, name: str) -> None:
+        del self.joints[name]
+        for table in (self.raw_inputs, self.raw_motions, self.raw_pairs, *self.raw_rates.values()):
+            table.pop(name, None)
+
+    def _points(self, kw: str, toks: list[_Token]) -> bool:
+        if len(toks) < 2:
+            raise self.error("POINT(link) = names: expected a link and at least one point name")
+        link = self.link(self.name(toks[0], "link"))
+        for t in toks[1:]:
+            name = self.name(t, "point")
+            if name in self.points:
+                self.warn(f"point name {name!r} reused: the point of line {self.points[name].line} "
+                          "is replaced")
+            else:
+                self._check_context_name(name, "point")
+            self.points[name] = _PointDef(name, link, self.stmt.line)
+        return True
+
+    def _force_element(self, kw: str, toks: list[_Token]) -> bool:
+        n = 4 if kw in ("FORCE", "TORQUE") else 3
+        if len(toks) != n:
+            form = f"{kw}(a / b, c) = name" if n == 4 else f"{kw}(p1, p2) = name"
+            raise self.error(f"{form}: expected {n} names, got {len(toks)} items")
+        self.force_names.add(self.name(toks[-1], kw.lower()))
+        return self._force_record(kw, toks)
+
+    def _force_record(self, kw: str, toks: list[_Token]) -> bool:
+        words = [t.text for t in toks if not t.is_number]
+        key = kw
+        if kw in ("UNIT", "FIND", "DATA") and words:
+            key = f"{kw} {_keyword(words[0]) or words[0]}"
+            toks = toks[1:]
+        items = tuple(t.value if t.value is not None else t.text for t in toks)
+        self.force.append(ForceStatement(key, items, self.stmt.line, self.stmt.text.strip()))
+        return True
+
+    def _execute(self, kw: str, toks: list[_Token]) -> bool:
+        if toks and not (len(toks) == 1 and _keyword(toks[0].text) == "HOLD"):
+            raise self.error("EXECUTE takes nothing or HOLD")
+        self.executes += 1
+        return True
+
+    def _zero(self, kw: str, toks: list[_Token]) -> bool:
+        if not toks or _keyword(toks[0].text) not in _ZERO_KINDS:
+            raise self.error(f"ZERO(kind) = value: kind must be one of {sorted(_ZERO_KINDS)}")
+        kind = str(_keyword(toks[0].text))
+        if len(toks) < 2:
+            raise self.error(f"ZERO({kind}): a value is required")
+        vals = self.numbers(toks[1:], 2 if len(toks) > 2 else 1, f"ZERO({kind})")
+        steps = None
+        if len(vals) == 2:
+            if vals[1] != int(vals[1]) or vals[1] < 1:
+                raise self.error(f"ZERO({kind}): the step count must be a positive integer")
+            steps = int(vals[1])
+        self.tolerances[kind] = Tolerance(vals[0], steps, self.stmt.line)
+        return True
+
+    def _request(self, kw: str, toks: list[_Token]) -> bool:
+        obj = _keyword(toks[0].text) if toks and not toks[0].is_number else None
+        if obj not in _REQUEST_OBJECTS:
+            raise self.error(f"{kw} request: object must be one of {sorted(_REQUEST_OBJECTS)}")
+        names = tuple("ALL" if _keyword(t.text) == "ALL" else t.text for t in toks[1:])
+        if len(names) > 33:
+            self.warn(f"{kw} {obj}: {len(names)} names; IMP takes at most 33 per statement")
+        self.requests.append(Request(kw, str(obj), names, self.stmt.line))
+        return True
+
+    # -------------------------------------------------------------- DATA statements
+    def _data(self, kw: str, toks: list[_Token]) -> bool:
+        if not toks or toks[0].is_number:
+            raise self.error("DATA: expected a keyword after DATA")
+        sub = _keyword(toks[0].text)
+        rest = toks[1:]
+        if sub in ("LINK", "BODY"):
+            self._data_link(rest)
+        elif sub in _JOINT_KEYWORDS and sub != "SCREW":
+            self._data_shortcut(str(sub), rest)
+        elif sub == "SCREW":
+            self._data_screw(rest)
+        elif sub == "POINT":
+            self._data_point(rest)
+        elif sub == "POSITION":
+            self._data_position(rest)
+        elif sub in ("VELOCITY", "ACCEL"):
+            self._data_rate(str(sub), rest)
+        elif sub == "MOTION":
+            self._data_motion(rest)
+        elif sub == "PAIR":
+            self._data_pair(rest)
+        elif sub in _DATA_FORCE_KEYWORDS:
+            self._force_record("DATA", toks)
+        elif sub in _UNSUPPORTED_JOINTS:
+            raise self.error(f"DATA {sub}: {sub} joints are not supported by this reader")
+        else:
+            raise self.error(f"unknown or unsupported statement DATA {toks[0].text}")
+        return True
+
+    def _data_link(self, toks: list[_Token]) -> None:
+        if len(toks) < 2:
+            raise self.error("DATA LINK(link, joint|LINK) = P1; P2; P3: names missing")
+        link = self.link(self.name(toks[0], "link"))
+        ref = self.name(toks[1], "joint")
+        groups = self.point_groups(toks[2:], 3, f"DATA LINK({link}, {ref})")
+        if len(groups) < 2:
+            self.warn(f"DATA LINK({link}, {ref}): fewer than two points; missing ones taken as 0")
+        while len(groups) < 3:
+            groups.append(np.zeros(3))                      # P3 left out: the global origin
+        if _keyword(ref) in ("LINK", "BODY"):
+            self.link_pose[link] = self.frame(groups, f"DATA LINK({link}, LINK)")
+            return
+        j = self.joint(ref)
+        if link not in (j.link1, j.link2):
+            raise self.error(f"DATA LINK({link}, {ref}): joint {ref!r} joins {j.link1!r} and "
+                             f"{j.link2!r}, not {link!r}")
+        X_GE = self.frame(groups, f"DATA LINK({link}, {ref})") * j.post.inverse()
+        self._set_frame(j, j.side(link), X_GE)
+
+    def _set_frame(self, j: _JointDef, side: int, X_GE: Pose) -> None:
+        link = (j.link1, j.link2)[side]
+        j.frames[side] = self.link_pose[link].inverse() * X_GE
+        self.raw_pairs.pop(j.name, None)                  # a later DATA LINK resets DATA PAIR
+
+    def _data_shortcut(self, kw: str, toks: list[_Token]) -> None:
+        if not toks:
+            raise self.error(f"DATA {kw}(joint) = ...: joint name missing")
+        j = self.joint(self.name(toks[0], "joint"))
+        if j.keyword != kw:
+            raise self.error(f"DATA {kw}({j.name}): joint {j.name!r} is a {j.keyword} joint")
+        what = f"DATA {kw}({j.name})"
+        if kw in ("FLAT", "PLANE"):
+            raise self.error(f"{what}: a {kw} joint takes its frames from two DATA LINK statements")
+        if j.family:
+            frames = self._axis_shortcut(j, toks[1:], what)
+        elif kw == "REVOLUTE":
+            g = self.point_groups(toks[1:], 4, what)
+            g += [np.zeros(3)] * (4 - len(g))
+            frames = (self.frame(g[:3], what), self.frame([g[0], g[1], g[3]], what))
+        elif kw == "UJOINT":
+            frames = self._ujoint_shortcut(toks[1:], what)
+        elif kw == "SPHERE":
+            g = self.point_groups(toks[1:], 1, what) or [np.zeros(3)]
+            frames = (Pose(np.eye(3), g[0]), Pose(np.eye(3), g[0]))
+        else:                                             # PRISM, CYLINDER, RIGID
+            g = self.point_groups(toks[1:], 3, what)
+            g += [np.zeros(3)] * (3 - len(g))
+            f = self.frame(g, what)
+            frames = (f, f)
+        for side in (0, 1):
+            self._set_frame(j, side, frames[side] * j.post.inverse())
+
+    def _axis_shortcut(self, j: _JointDef, toks: list[_Token], what: str) -> tuple[Pose, Pose]:
+        """XPIN ... ZSLIDE: the axis is global, P2 / P3 set the second axis of link1 / link2."""
+        g = self.point_groups(toks, 3, what)
+        if not g:
+            raise self.error(f"{what}: the origin P1 is required")
+        axis = _GLOBAL_AXES[j.family]
+        second = [g[k] if len(g) > k else g[0] + _DEFAULT_SECOND[j.family] for k in (1, 2)]
+        return (self.frame([g[0], g[0] + axis, second[0]], what),
+                self.frame([g[0], g[0] + axis, second[1]], what))
+
+    def _ujoint_shortcut(self, toks: list[_Token], what: str) -> tuple[Pose, Pose]:
+        """P2 on +w (link1's pin), P3 on +w' (link2's pin); u = u' = t = w x w' (design 0, 0)."""
+        g = self.point_groups(toks, 3, what)
+        g += [np.zeros(3)] * (3 - len(g))
+        t = np.cross(g[1] - g[0], g[2] - g[0])
+        if np.linalg.norm(t) <= 1e-12 * max(1.0, float(np.linalg.norm(g[0]))):
+            raise self.error(f"{what}: the two pins are parallel (degenerate three-point frame)")
+        return (self.frame([g[0], g[1], g[0] + t], what), self.frame([g[0], g[2], g[0] + t], what))
+
+    def _data_screw(self, toks: list[_Token]) -> None:
+        if not toks:
+            raise self.error("DATA SCREW(joint) = lead: joint name missing")
+        j = self.joint(self.name(toks[0], "joint"))
+        if j.type is not JointType.SCREW:
+            raise self.error(f"DATA SCREW({j.name}): joint {j.name!r} is a {j.keyword} joint")
+        (lead,) = self.numbers(toks[1:], 1, f"DATA SCREW({j.name})", pad=False)
+        if lead == 0.0:
+            raise self.error(f"DATA SCREW({j.name}): the lead must not be zero")
+        j.lead = lead
+
+    def _data_point(self, toks: list[_Token]) -> None:
+        if len(toks) < 2:
+            raise self.error("DATA POINT(point, joint|LINK|ABS) = x, y, z: names missing")
+        p = self.point(self.name(toks[0], "point"))
+        ref = self.name(toks[1], "joint")
+        xyz = np.array(self.numbers(toks[2:], 3, f"DATA POINT({p.name}, {ref})"))
+        kw = _keyword(ref)
+        if kw in ("LINK", "BODY"):
+            p.position = xyz
+        elif kw == "ABS":
+            p.position = self.link_pose[p.link].inverse().act(xyz)
+        else:
+            j = self.joint(ref)
+            if p.link not in (j.link1, j.link2):
+                raise self.error(f"DATA POINT({p.name}, {ref}): joint {ref!r} does not touch the "
+                                 f"point's link {p.link!r}")
+            frame = j.frames[j.side(p.link)]
+            if frame is None:
+                self.warn(f"DATA POINT({p.name}, {ref}): the {p.link!r} side of joint {ref!r} has "
+                          "no frame data yet; its link frame is used")
+                frame = Pose.identity()
+            p.position = frame.act(xyz)
+        p.line = self.stmt.line
+
+    def _joint_values(self, toks: list[_Token], what: str, *, allow_none: bool = False
+                      ) -> tuple[_JointDef, list[float | None]]:
+        if not toks:
+            raise self.error(f"{what}: joint name missing")
+        j = self.joint(self.name(toks[0], "joint"))
+        n = j.type.dof
+        if len(toks) - 1 > n:
+            raise self.error(f"{what}({j.name}): the {j.keyword} joint has {n} variable(s), got "
+                             f"{len(toks) - 1} values")
+        vals: list[float | None] = []
+        for t in toks[1:]:
+            if t.value is not None:
+                vals.append(t.value)
+            elif allow_none and _keyword(t.text) == "NONE":
+                vals.append(None)
+            elif allow_none:
+                raise self.error(f"{what}({j.name}): VALUE functions ({t.text!r}) are not supported")
+            else:
+                raise self.error(f"{what}({j.name}): expected a number, found {t.text!r}")
+        if len(vals) < n:
+            self.warn(f"{what}({j.name}): {n - len(vals)} missing value(s) taken as 0")
+            vals += [0.0] * (n - len(vals))
+        if j.keyword == "FLAT":
+            raise self.error(f"{what}({j.name}): values for FLAT joints are not supported (their "
+                             "variables differ from PLANE's); use PLANE")
+        return j, vals
+
+    def _data_position(self, toks: list[_Token]) -> None:
+        if not toks:
+            raise self.error("DATA POSITION(joint) = start, increment, nsteps: joint missing")
+        j = self.joint(self.name(toks[0], "joint"))
+        if j.type.dof != 1:
+            raise self.error(f"DATA POSITION({j.name}): only 1-DOF joints can be positioned; "
+                             f"{j.keyword} has {j.type.dof} variables")
+        start, inc, n = self.numbers(toks[1:], 3, f"DATA POSITION({j.name})")
+        if n != int(n) or n < 0:
+            raise self.error(f"DATA POSITION({j.name}): nsteps must be a non-negative integer, got {n}")
+        self.raw_inputs[j.name] = (start, inc, int(n), self.stmt.line)
+
+    def _data_rate(self, kind: str, toks: list[_Token]) -> None:
+        j, vals = self._joint_values(toks, f"DATA {kind}")
+        if j.type.dof != 1:
+            raise self.error(f"DATA {kind}({j.name}): applies to 1-DOF DATA POSITION joints only")
+        self.raw_rates[kind][j.name] = (float(vals[0]), self.stmt.line)  # type: ignore[arg-type]
+
+    def _data_motion(self, toks: list[_Token]) -> None:
+        j, vals = self._joint_values(toks, "DATA MOTION", allow_none=True)
+        self.raw_motions[j.name] = (tuple(vals), self.stmt.line)
+
+    def _data_pair(self, toks: list[_Token]) -> None:
+        j, vals = self._joint_values(toks, "DATA PAIR")
+        self.raw_pairs[j.name] = (tuple(float(v) for v in vals if v is not None), self.stmt.line)
+
+
+# ---------------------------------------------------------------------- unit conversion
+def _pitch(joint: Joint) -> float:
+    return joint.pitch if joint.type is JointType.SCREW else 0.0
+
+
+def joint_to_si(joint: Joint, values: Sequence[float], unit: float, *, rates: bool = False
+                ) -> FloatArray:
+    """Deck values of a joint's variables -> SI values of our variables.
+
+    Parameters
+    ----------
+    joint : Joint
+    values : sequence of float, one per variable
+        Degrees (or rad/s, rad/s^2 with ``rates=True``) for angles, deck lengths (per s) for
+        slides; for a screw, IMP's slide distance.
+    unit : float
+        Size of one deck length unit [m].
+    rates : bool
+        The values are rates (angles already in radians).
+
+    Returns
+    -------
+    ndarray, shape (dof,)  [rad | m] (per s, per s^2 for rates)
+    """
+    x = np.asarray(values, dtype=float)
+    if joint.type is JointType.SCREW:
+        return x * unit / joint.pitch
+    kinds = joint.type.variable_kinds
+    ang = 1.0 if rates else math.pi / 180.0
+    return np.array([v * (ang if k == "angle" else unit) for v, k in zip(x, kinds)])
+
+
+def _scalar_to_si(joint: Joint, value: float, unit: float) -> float:
+    return float(joint_to_si(joint, [value], unit)[0])
+
+
+def joint_from_si(joint: Joint, values: Sequence[float], unit: float, *, rates: bool = False
+                  ) -> FloatArray:
+    """Inverse of :func:`joint_to_si`: SI values of our variables -> deck values."""
+    x = np.asarray(values, dtype=float)
+    if joint.type is JointType.SCREW:
+        return x * joint.pitch / unit
+    kinds = joint.type.variable_kinds
+    ang = 1.0 if rates else 180.0 / math.pi
+    return np.array([v * (ang if k == "angle" else 1.0 / unit) for v, k in zip(x, kinds)])
+
+
+# ---------------------------------------------------------------------- assembling the deck
+def _assemble(p: _Parser, statements: Sequence[Statement], last_line: int) -> Deck:
+    ground = p.ground[0] if p.ground else "BASE"
+    if ground not in p.links:
+        raise DeckError("no fixed link: give GROUND = name (the default BASE is not used)",
+                        line=last_line, source=p.source)
+    _check_connected(p, ground)
+    _check_name_prefixes(p)
+    unit = p.unit
+    b = LinkageBuilder(p.title or "deck")
+    for name in p.links:
+        X = p.link_pose[name]
+        b.add_body(name, ground=name == ground, pose=Pose(X.rotation, X.translation * unit))
+    for j in p.joints.values():
+        _add_joint(p, b, j, unit)
+    for pt in p.points.values():
+        if pt.position is None:
+            p.warn(f"point {pt.name!r} has no DATA POINT; it sits at the origin of link "
+                   f"{pt.link!r}", line=pt.line)
+        pos = np.zeros(3) if pt.position is None else pt.position * unit
+        b.add_point(pt.name, pt.link, pos)
+    for name in p.raw_inputs:
+        b.mark_input(name)
+    b.metadata.update({"source": p.source, "length_unit_m": unit, "format": "IMP deck"})
+    try:
+        linkage = b.build()
+    except ModelError as e:
+        raise DeckError(str(e), line=last_line, source=p.source) from e
+    for j in linkage.joints:
+        _check_design_data(p, linkage, j)
+    _check_rates_and_requests(p, linkage)
+    return _make_deck(p, linkage, statements)
+
+
+def _check_connected(p: _Parser, ground: str) -> None:
+    adj: dict[str, set[str]] = {n: set() for n in p.links}
+    for j in p.joints.values():
+        adj[j.link1].add(j.link2)
+        adj[j.link2].add(j.link1)
+    seen, stack = {ground}, [ground]
+    while stack:
+        for nb in adj[stack.pop()] - seen:
+            seen.add(nb)
+            stack.append(nb)
+    for name, line in p.links.items():
+        if name not in seen:
+            raise DeckError(f"link {name!r} is not connected to the fixed link {ground!r}",
+                            line=line, source=p.source)
+
+
+def _check_name_prefixes(p: _Parser) -> None:
+    """IMP-2000 compares 4 characters: names of one kind that agree there are one name to it."""
+    for kind, table in (("link", p.links), ("joint", {n: j.line for n, j in p.joints.items()}),
+                        ("point", {n: q.line for n, q in p.points.items()})):
+        seen: dict[str, str] = {}
+        for name, line in table.items():
+            key = name[:4]
+            if key in seen:
+                p.warn(f"{kind} names {seen[key]!r} and {name!r} agree in their first four "
+                       "characters: IMP-2000 would read them as one name", line=line)
+            else:
+                seen[key] = name
+
+
+def _add_joint(p: _Parser, b: LinkageBuilder, j: _JointDef, unit: float) -> None:
+    frames = []
+    for side, link in enumerate((j.link1, j.link2)):
+        F = j.frames[side]
+        if F is None:
+            p.warn(f"joint {j.name!r}: the {link!r} side has no frame data; its element frame "
+                   "stays on the link frame", line=j.line)
+            F = Pose.identity()
+        ours = F * j.post
+        frames.append(Pose(ours.rotation, ours.translation * unit))
+    pitch = None
+    if j.type is JointType.SCREW:
+        if j.lead is None:
+            raise DeckError(f"SCREW joint {j.name!r} needs DATA SCREW({j.name}) = lead",
+                            line=j.line, source=p.source)
+        pitch = j.lead * unit / (2.0 * math.pi)
+    try:
+        b.add_joint(j.name, j.type, j.link1, j.link2, frame1=frames[0], frame2=frames[1],
+                    pitch=pitch)
+    except ModelError as e:
+        raise DeckError(str(e), line=j.line, source=p.source) from e
+
+
+def _check_design_data(p: _Parser, linkage: Linkage, joint: Joint) -> None:
+    """IMP's ZERO(DATA) check (section 3.4): the two frames must obey the joint's constraints."""
+    tol = p.tolerances["DATA"].value if "DATA" in p.tolerances else 1e-4
+    X_G1 = linkage.body(joint.body1).design_pose
+    X_G2 = linkage.body(joint.body2).design_pose
+    X_12 = joint.frame1.inverse() * X_G1.inverse() * X_G2 * joint.frame2
+    vals, _ = joint_variables(joint.type, X_12.rotation, X_12.translation, _pitch(joint))
+    X_p = joint_motion(joint.type, vals, _pitch(joint))
+    dp = float(np.linalg.norm(X_12.translation - X_p.translation)) / p.unit
+    c = (np.trace(X_p.rotation.T @ X_12.rotation) - 1.0) / 2.0
+    dang = math.degrees(math.acos(float(np.clip(c, -1.0, 1.0))))
+    if dp > tol or dang > tol:
+        p.warn(f"data for joint {joint.name!r} is in error: its frames miss the {joint.type.value} "
+               f"constraints by {dp:.3g} length and {dang:.3g} deg (ZERO(DATA) = {tol:g}); "
+               "loop closure starts from the nearest admissible values",
+               line=p.joints[joint.name].line)
+
+
+def _check_rates_and_requests(p: _Parser, linkage: Linkage) -> None:
+    for kind, table in p.raw_rates.items():
+        for name, (_, line) in table.items():
+            if name not in p.raw_inputs:
+                raise DeckError(f"DATA {kind}({name}) applies only to a DATA POSITION joint",
+                                line=line, source=p.source)
+    known = ({j.name for j in linkage.joints} | {q.name for q in linkage.points}
+             | {b.name for b in linkage.bodies} | p.force_names | {"ALL"})
+    for r in p.requests:
+        if r.object not in ("POSITION", "VELOCITY", "ACCEL", "FORCE"):
+            continue
+        for n in r.names:
+            if n not in known:
+                raise DeckError(f"{r.command} {r.object}: unknown name {n!r}; known joints "
+                                f"{[j.name for j in linkage.joints]}, points "
+                                f"{[q.name for q in linkage.points]}", line=r.line, source=p.source)
+
+
+def _make_deck(p: _Parser, linkage: Linkage, statements: Sequence[Statement]) -> Deck:
+    unit = p.unit
+    inputs: dict[str, tuple[float, float, int]] = {}
+    lines: dict[str, int] = {f"link:{n}": ln for n, ln in p.links.items()}
+    lines.update({f"joint:{n}": j.line for n, j in p.joints.items()})
+    lines.update({f"point:{n}": q.line for n, q in p.points.items()})
+    for name, (start, inc, n, line) in p.raw_inputs.items():
+        j = linkage.joint(name)
+        inputs[name] = (_scalar_to_si(j, start, unit), _scalar_to_si(j, inc, unit), n)
+        lines[f"input:{name}"] = line
+    rates = {kind: {n: float(joint_to_si(linkage.joint(n), [v], unit, rates=True)[0])
+                    for n, (v, _) in table.items()} for kind, table in p.raw_rates.items()}
+    motions = {n: _motion_to_si(linkage.joint(n), vals, unit) for n, (vals, _) in p.raw_motions.items()}
+    pairs = {n: tuple(float(x) for x in joint_to_si(linkage.joint(n), vals, unit))
+             for n, (vals, _) in p.raw_pairs.items()}
+    return Deck(linkage, p.title, MappingProxyType(inputs), MappingProxyType(rates["VELOCITY"]),
+                MappingProxyType(rates["ACCEL"]), MappingProxyType(motions), MappingProxyType(pairs),
+                MappingProxyType(dict(p.tolerances)), tuple(p.requests), p.executes, tuple(p.force),
+                unit, MappingProxyType(lines), tuple(statements), tuple(p.warnings), p.source)
+
+
+def _motion_to_si(joint: Joint, vals: Sequence[float | None], unit: float) -> tuple[float | None, ...]:
+    out: list[float | None] = []
+    for k, v in enumerate(vals):
+        if v is None:
+            out.append(None)
+            continue
+        full = [0.0] * joint.type.dof
+        full[k] = v
+        out.append(float(joint_to_si(joint, full, unit)[k]))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------------- public reader
+def parse_deck(text: str, *, length_unit_m: float = 1.0, source: str | None = None) -> Deck:
+    """Read an IMP deck from its text.
+
+    Parameters
+    ----------
+    text : str
+        The deck.
+    length_unit_m : float
+        Size of one deck length unit [m] (1.0 for metres, 0.0254 for inches).
+    source : str, optional
+        Name used in error messages (e.g. the file name).
+
+    Returns
+    -------
+    Deck
+
+    Raises
+    ------
+    DeckError
+        Unknown keyword or statement, unknown link / joint / point name, wrong count of numbers,
+        a word where a number is required, a degenerate three-point frame, an unsupported joint
+        type (GEAR, CAM, SLOT, OPEN, BEVEL, RACK) or VALUE function; the message carries the
+        line number and the statement.
+
+    Warns
+    -----
+    DeckWarning
+        Joint sides without frame data, reused joint or point names, missing trailing numbers,
+        frames that miss their joint's constraints (IMP's "data for joint ... is in error"),
+        names that agree in their first four characters. The same texts are in ``Deck.warnings``.
+    """
+    if not (np.isfinite(length_unit_m) and length_unit_m > 0.0):
+        raise DeckError(f"length_unit_m must be a positive number of metres, got {length_unit_m!r}",
+                        source=source)
+    p = _Parser(float(length_unit_m), source)
+    statements = split_statements(text)
+    read: list[Statement] = []
+    for k, st in enumerate(statements):
+        read.append(st)
+        if not p.statement(st):
+            if k + 1 < len(statements):
+                p.warn(f"{len(statements) - k - 1} statement(s) after END are ignored",
+                       line=statements[k + 1].line)
+            break
+    last = read[-1].line if read else 1
+    return _assemble(p, read, last)
+
+
+def read_deck(path_or_text: "str | os.PathLike[str]", *, length_unit_m: float = 1.0,
+              source: str | None = None) -> Deck:
+    """Read an IMP deck from a file, or from its text.
+
+    Parameters
+    ----------
+    path_or_text : str or path-like
+        A path-like object is a file. A str holding a line break is deck text; a str without one
+        must name an existing file (use :func:`parse_deck` for a one-line deck).
+    length_unit_m : float
+        Size of one deck length unit [m].
+    source : str, optional
+        Name for messages (default: the file name).
+
+    Returns
+    -------
+    Deck
+
+    Raises
+    ------
+    DeckError
+        As :func:`parse_deck`, or when the file cannot be read.
+    """
+    if isinstance(path_or_text, str) and "\n" in path_or_text:
+        return parse_deck(path_or_text, length_unit_m=length_unit_m, source=source)
+    path = os.fspath(path_or_text)
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            text = fh.read()
+    except OSError as e:
+        raise DeckError(f"cannot read deck file {path!r}: {e}", source=source) from e
+    return parse_deck(text, length_unit_m=length_unit_m, source=source or path)
+
+
+# ---------------------------------------------------------------------- running a deck
+@dataclass(frozen=True)
+class DeckRun:
+    """Kinematic run of a deck (see :func:`run_deck`). Tables are in deck units: joint variables
+    in degrees / deck lengths (screws: IMP's slide distance), joint rates in rad/s / length/s,
+    point coordinates in deck lengths (per s, per s^2). Every table has one row per position.
+
+    Attributes
+    ----------
+    input_joint : str or None
+        The swept DATA POSITION joint.
+    input_values : ndarray, shape (n,)
+        Its value at each position reached [deg | length].
+    joint_positions : mapping joint -> ndarray (n, dof)
+    joint_origins : mapping joint -> ndarray (n, 3)
+        Global position of link1's element origin [length].
+    point_positions : mapping point -> ndarray (n, 3)
+    link_positions : mapping link -> ndarray (n, 4, 4)
+        Link coordinates -> global (translation in deck lengths).
+    spring_lengths : mapping spring or damper -> ndarray (n,)
+    joint_velocities, joint_accelerations : mapping joint -> ndarray (n, dof)
+    point_velocities, point_accelerations : mapping point -> ndarray (n, 3)
+    design : ClosureResult
+        Closure at the design position.
+    mobility : MobilityResult or None
+        At the closed design position (None if it did not close).
+    sweep : SweepResult or None
+    status : SolverStatus
+        CONVERGED when every requested position was reached and every rate was determined.
+    iterations : ndarray (n,) of int
+    residual_norm : ndarray (n,)
+        Unit-free closure residual at each position.
+    rate_status : tuple of str
+        Status of the velocity / acceleration solution at each position.
+    notes : tuple of str
+        What was not analysed, and why (FORCE requests, VALUE requests, ...).
+    length_unit_m : float
+    """
+
+    title: str
+    input_joint: str | None
+    input_values: FloatArray
+    joint_positions: Mapping[str, FloatArray]
+    joint_origins: Mapping[str, FloatArray]
+    point_positions: Mapping[str, FloatArray]
+    link_positions: Mapping[str, FloatArray]
+    spring_lengths: Mapping[str, FloatArray]
+    joint_velocities: Mapping[str, FloatArray]
+    point_velocities: Mapping[str, FloatArray]
+    joint_accelerations: Mapping[str, FloatArray]
+    point_accelerations: Mapping[str, FloatArray]
+    design: ClosureResult
+    mobility: MobilityResult | None
+    sweep: SweepResult | None
+    status: SolverStatus
+    iterations: NDArray[np.int64]
+    residual_norm: FloatArray
+    rate_status: tuple[str, ...]
+    notes: tuple[str, ...]
+    length_unit_m: float
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self, "input_values", "iterations", "residual_norm")
+        for table in (self.joint_positions, self.joint_origins, self.point_positions,
+                      self.link_positions, self.spring_lengths, self.joint_velocities,
+                      self.point_velocities, self.joint_accelerations, self.point_accelerations):
+            for arr in table.values():
+                arr.setflags(write=False)
+
+    @property
+    def converged(self) -> bool:
+        return self.status is SolverStatus.CONVERGED
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-serialisable document (plain lists and floats; degrees and deck units)."""
+        def tab(t: Mapping[str, FloatArray]) -> dict[str, object]:
+            return {k: np.asarray(v).tolist() for k, v in t.items()}
+        return {
+            "title": self.title, "length_unit_m": self.length_unit_m,
+            "units": {"angle": "deg", "length": "deck", "angular_rate": "rad/s",
+                      "angular_acceleration": "rad/s^2", "time": "s"},
+            "status": self.status.value, "input_joint": self.input_joint,
+            "input_values": self.input_values.tolist(),
+            "positions": {"joints": tab(self.joint_positions), "joint_origins": tab(self.joint_origins),
+                          "points": tab(self.point_positions), "links": tab(self.link_positions),
+                          "springs": tab(self.spring_lengths)},
+            "velocities": {"joints": tab(self.joint_velocities), "points": tab(self.point_velocities)},
+            "accelerations": {"joints": tab(self.joint_accelerations),
+                              "points": tab(self.point_accelerations)},
+            "design": {"status": self.design.status.value, "iterations": self.design.iterations,
+                       "residual_norm": self.design.residual_norm, "message": self.design.message},
+            "mobility": None if self.mobility is None else self.mobility.as_dict(),
+            "sweep": None if self.sweep is None else {
+                "status": self.sweep.status.value, "reason": self.sweep.reason,
+                "stopped_at": self.sweep.stopped_at},
+            "iterations": self.iterations.tolist(), "residual_norm": self.residual_norm.tolist(),
+            "rate_status": list(self.rate_status), "notes": list(self.notes),
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class _Wanted:
+    """Names asked for by the requests, per object."""
+
+    position: tuple[str, ...]
+    velocity: tuple[str, ...]
+    accel: tuple[str, ...]
+
+
+def _wanted(deck: Deck, notes: list[str]) -> _Wanted:
+    lk = deck.linkage
+    everything = tuple(j.name for j in lk.joints) + tuple(p.name for p in lk.points)
+    springs = tuple(_spring_points(deck))
+    names: dict[str, list[str]] = {"POSITION": [], "VELOCITY": [], "ACCEL": []}
+    for r in deck.requests:
+        if r.object in names:
+            for n in r.names:
+                for m in (everything + springs if n == "ALL" else (n,)):
+                    if m not in names[r.object]:
+                        names[r.object].append(m)
+        elif r.object == "FORCE":
+            notes.append(f"line {r.line}: {r.command} FORCE({', '.join(r.names)}) is not analysed "
+                         "in this version (kinematic run only)")
+        elif r.object != "HEADING":
+            notes.append(f"line {r.line}: {r.command} {r.object} is not produced by this version")
+    return _Wanted(tuple(names["POSITION"]), tuple(names["VELOCITY"]), tuple(names["ACCEL"]))
+
+
+def _spring_points(deck: Deck) -> dict[str, tuple[str, str]]:
+    """Springs and dampers between two points: name -> (p1, p2)."""
+    out: dict[str, tuple[str, str]] = {}
+    for f in deck.force_statements:
+        if f.keyword in ("SPRING", "DAMPER") and len(f.items) == 3:
+            p1, p2, name = f.items
+            out[str(name)] = (str(p1), str(p2))
+    return out
+
+
+def _start_configuration(model: Model, deck: Deck, notes: list[str]) -> FloatArray:
+    tree = {n: v for n, v in deck.pairs.items() if model.record(n).is_tree}
+    for n in deck.pairs:
+        if n not in tree:
+            notes.append(f"DATA PAIR({n}): {n!r} is a cut joint here; its estimate is not used")
+    return model.configuration_from_joints(dict(tree)) if tree else np.array(model.design_q)
+
+
+def _held_inputs(deck: Deck, notes: list[str]) -> dict[str, FloatArray]:
+    held: dict[str, FloatArray] = {}
+    for n, (start, _, _) in list(deck.inputs.items())[1:]:
+        held[n] = np.array([start])
+    for n, vals in deck.motions.items():
+        if all(v is not None for v in vals):
+            held[n] = np.array(vals, dtype=float)
+        else:
+            notes.append(f"DATA MOTION({n}): partly NONE; the joint is left free")
+    return held
+
+
+def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) -> DeckRun:
+    """Kinematic run of a deck: design closure, mobility, then the input sweep and the requests.
+
+    The design position is closed first (from the frames, with ``DATA PAIR`` estimates on tree
+    joints), and the mobility is found there (rank tolerance ``ZERO(SYSTEM)`` when given). The
+    first ``DATA POSITION`` joint is swept through start + k * increment, k = 0..nsteps
+    (:func:`linkage.sweep`, branch tracking); further DATA POSITION joints are held at their start
+    values, and joints with a fully numeric ``DATA MOTION`` at those values. Free generalized
+    coordinates are not held constant as IMP does: they take the minimum-norm correction. At each
+    position the PRINT/LIST/STORE/PLOT requests for POSITION, VELOCITY and ACCEL of joints,
+    points, links (position only) and point-to-point springs / dampers (length) are evaluated,
+    with ``DATA VELOCITY`` / ``DATA ACCEL`` on the swept joint (held joints at rest). FORCE and
+    other requests are listed in ``notes`` as not analysed.
+
+    Parameters
+    ----------
+    deck : Deck
+    progress : callable (done, total) -> None, optional
+        Called after each position is evaluated.
+
+    Returns
+    -------
+    DeckRun
+        ``status`` is not CONVERGED if the design did not close, the sweep stopped early
+        (``sweep.reason``), or a rate could not be determined.
+    """
+    notes: list[str] = []
+    model = compile_linkage(deck.linkage)
+    wanted = _wanted(deck, notes)
+    design = close_loops(model, _start_configuration(model, deck, notes))
+    mob = None
+    if design.converged:
+        tol = deck.tolerances.get("SYSTEM")
+        mob = mobility(model, design.q, MobilityOptions(rank_rtol=tol.value) if tol else None)
+    else:
+        notes.append(f"design position did not close: {design.message}")
+    input_joint = next(iter(deck.inputs), None)
+    held = _held_inputs(deck, notes)
+    sw: SweepResult | None = None
+    if not design.converged:
+        qs = np.zeros((0, model.nq))
+        its, norms, status = np.zeros(0, dtype=np.int64), np.zeros(0), design.status
+        reached = np.zeros(0)
+    elif input_joint is None:
+        res = close_loops(model, design.q, held) if held else design
+        qs, its, norms, status = res.q[None, :], np.array([res.iterations]), np.array([res.residual_norm]), res.status
+        reached = np.zeros(0)
+        if not deck.requests:
+            notes.append("no DATA POSITION: the design position alone is analysed")
+    else:
+        start, inc, n = deck.inputs[input_joint]
+        sw = sweep(model, input_joint, start + inc * np.arange(n + 1), q0=design.q, fixed_inputs=held)
+        qs, its, norms, status, reached = sw.q, sw.iterations, sw.residual_norm, sw.status, sw.values
+        if not sw.completed:
+            notes.append(sw.reason)
+    tables = _evaluate(model, deck, qs, wanted, input_joint, held, progress)
+    rate_ok = all(s == SolverStatus.CONVERGED.value for s in tables.rate_status)
+    if status is SolverStatus.CONVERGED and not rate_ok:
+        status = SolverStatus.SINGULAR_JACOBIAN
+    unit = deck.length_unit_m
+    in_vals = (joint_from_si(deck.linkage.joint(input_joint), reached, unit)
+               if input_joint is not None and len(reached) else np.zeros(0))
+    return DeckRun(deck.title, input_joint, np.asarray(in_vals, dtype=float),
+                   *tables.as_tuple(), design, mob, sw, status, np.asarray(its, dtype=np.int64),
+                   np.asarray(norms, dtype=float), tables.rate_status, tuple(notes), unit)
+
+
+@dataclass
+class _Tables:
+    joint_positions: dict[str, list[FloatArray]] = field(default_factory=dict)
+    joint_origins: dict[str, list[FloatArray]] = field(default_factory=dict)
+    point_positions: dict[str, list[FloatArray]] = field(default_factory=dict)
+    link_positions: dict[str, list[FloatArray]] = field(default_factory=dict)
+    spring_lengths: dict[str, list[FloatArray]] = field(default_factory=dict)
+    joint_velocities: dict[str, list[FloatArray]] = field(default_factory=dict)
+    point_velocities: dict[str, list[FloatArray]] = field(default_factory=dict)
+    joint_accelerations: dict[str, list[FloatArray]] = field(default_factory=dict)
+    point_accelerations: dict[str, list[FloatArray]] = field(default_factory=dict)
+    rate_status: tuple[str, ...] = ()
+
+    def as_tuple(self) -> tuple[Mapping[str, FloatArray], ...]:
+        out = []
+        for t in (self.joint_positions, self.joint_origins, self.point_positions,
+                  self.link_positions, self.spring_lengths, self.joint_velocities,
+                  self.point_velocities, self.joint_accelerations, self.point_accelerations):
+            out.append(MappingProxyType({k: np.array(v, dtype=float) for k, v in t.items()}))
+        return tuple(out)
+
+
+def _evaluate(model: Model, deck: Deck, qs: FloatArray, wanted: _Wanted, input_joint: str | None,
+              held: Mapping[str, FloatArray], progress: Callable[[int, int], None] | None) -> _Tables:
+    lk = deck.linkage
+    unit = deck.length_unit_m
+    joints = {j.name for j in lk.joints}
+    points = {p.name for p in lk.points}
+    links = {b.name for b in lk.bodies}
+    springs = _spring_points(deck)
+    rates: dict[str, FloatArray] = {n: np.zeros_like(v) for n, v in held.items()}
+    accs: dict[str, FloatArray] = dict(rates)
+    if input_joint is not None:
+        rates[input_joint] = np.array([deck.velocities.get(input_joint, 0.0)])
+        accs[input_joint] = np.array([deck.accelerations.get(input_joint, 0.0)])
+    t = _Tables()
+    statuses: list[str] = []
+    need_rates = bool(wanted.velocity or wanted.accel)
+    for k, q in enumerate(qs):
+        jv = joint_values(model, q)
+        for n in wanted.position:
+            if n in joints:
+                j = lk.joint(n)
+                t.joint_positions.setdefault(n, []).append(joint_from_si(j, jv[n], unit))
+                p1, _ = model.tree.frame_poses(q, [model.record(n).frame1])
+                t.joint_origins.setdefault(n, []).append(p1[0] / unit)
+            elif n in points:
+                p, _ = model.tree.frame_poses(q, [model.frame_of_point(n)])
+                t.point_positions.setdefault(n, []).append(p[0] / unit)
+            elif n in links:
+                t.link_positions.setdefault(n, []).append(_link_matrix(model, q, n, unit))
+            elif n in springs:
+                fa, fb = (model.frame_of_point(x) for x in springs[n])
+                p, _ = model.tree.frame_poses(q, [fa, fb])
+                t.spring_lengths.setdefault(n, []).append(np.array(np.linalg.norm(p[1] - p[0]) / unit))
+        if need_rates:
+            statuses.append(_rates_at(model, lk, q, rates, accs, wanted, unit, t))
+        if progress is not None:
+            progress(k + 1, len(qs))
+    t.rate_status = tuple(statuses)
+    return t
+
+
+def _link_matrix(model: Model, q: FloatArray, link: str, unit: float) -> FloatArray:
+    """4x4 link -> global at q, translation in deck lengths (from any element frame on it)."""
+    lk = model.linkage
+    body = lk.body(link)
+    rec = next((r for r in model.records if link in (r.joint.body1, r.joint.body2)), None)
+    if rec is None or body.is_ground:
+        X = body.design_pose
+    else:
+        first = rec.joint.body1 == link
+        p, R = model.tree.frame_poses(q, [rec.frame1 if first else rec.frame2])
+        X = Pose(R[0], p[0]) * (rec.joint.frame1 if first else rec.joint.frame2).inverse()
+    T = X.homogeneous()
+    T[:3, 3] /= unit
+    return T
+
+
+def _rates_at(model: Model, lk: Linkage, q: FloatArray, rates: Mapping[str, FloatArray],
+              accs: Mapping[str, FloatArray], wanted: _Wanted, unit: float, t: _Tables) -> str:
+    vel = velocity(model, q, rates)
+    acc = acceleration(model, q, vel.v, accs)
+    joints = {j.name for j in lk.joints}
+    points = [n for n in dict.fromkeys(wanted.velocity + wanted.accel) if n in model.point_frames]
+    pv: dict[str, FloatArray] = {}
+    pa: dict[str, FloatArray] = {}
+    if points:
+        frames = [model.frame_of_point(n) for n in points]
+        _, _, J = model.tree.frame_jacobians(q, frames)
+        _, _, a0, _ = model.tree.frame_motion(q, vel.v, frames)
+        for k, n in enumerate(points):
+            pv[n] = J[k, :3] @ vel.v / unit
+            pa[n] = (J[k, :3] @ acc.a + a0[k]) / unit
+    for n in wanted.velocity:
+        if n in joints:
+            t.joint_velocities.setdefault(n, []).append(
+                joint_from_si(lk.joint(n), vel.joint_rates[n], unit, rates=True))
+        elif n in pv:
+            t.point_velocities.setdefault(n, []).append(pv[n])
+    for n in wanted.accel:
+        if n in joints:
+            t.joint_accelerations.setdefault(n, []).append(
+                joint_from_si(lk.joint(n), acc.joint_accelerations[n], unit, rates=True))
+        elif n in pa:
+            t.point_accelerations.setdefault(n, []).append(pa[n])
+    worst = vel if not vel.converged else acc
+    return worst.status.value
+
+
+# ---------------------------------------------------------------------- writer
+_STATEMENT_OF: Mapping[JointType, str] = MappingProxyType({
+    JointType.REVOLUTE: "REVOLUTE", JointType.PRISMATIC: "PRISM", JointType.CYLINDRIC: "CYLINDER",
+    JointType.SCREW: "SCREW", JointType.SPHERIC: "SPHERE", JointType.UNIVERSAL: "UJOINT",
+    JointType.PLANAR: "PLANE", JointType.RIGID: "RIGID",
+})
+_NAME_OK = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+
+def _num(x: float) -> str:
+    if not math.isfinite(x):
+        raise ModelError(f"write_deck: non-finite number {x!r}")
+    return repr(float(x) + 0.0)
+
+
+def _wrap(head: str, items: Sequence[str], sep: str = ", ") -> list[str]:
+    """One statement as lines of at most 72 columns, continued with ``$``."""
+    lines: list[str] = []
+    cur = head
+    for k, item in enumerate(items):
+        piece = (" " if k == 0 else sep) + item
+        if len(cur) + len(piece) > COLUMNS - 2:
+            lines.append(cur + (sep.rstrip() if k else "") + " $")
+            cur = "    " + item
+        else:
+            cur += piece
+    lines.append(cur)
+    return lines
+
+
+def _frame_points(X: Pose, unit: float) -> list[str]:
+    """P1 (origin), P2 (on +z), P3 (on +x) of frame X [m] as nine deck numbers."""
+    o = X.translation / unit
+    pts = (o, o + X.rotation[:, 2], o + X.rotation[:, 0])
+    return [" ".join(_num(v) for v in p) for p in pts]
+
+
+def _check_names(linkage: Linkage) -> None:
+    names = ([b.name for b in linkage.bodies] + [j.name for j in linkage.joints]
+             + [p.name for p in linkage.points])
+    bad = [n for n in names if not _NAME_OK.match(n)]
+    if bad:
+        raise ModelError(f"write_deck: names must be a letter followed by letters, digits or '_': {bad}")
+    ambiguous = [n for n in [j.name for j in linkage.joints] + [p.name for p in linkage.points]
+                 if _keyword(n) in _CONTEXT_KEYWORDS]
+    if ambiguous:
+        raise ModelError(f"write_deck: joint or point names that read as the keywords "
+                         f"{sorted(_CONTEXT_KEYWORDS)}: {ambiguous}")
+
+
+def write_deck(linkage: Linkage, *, length_unit_m: float = 1.0, title: str | None = None,
+               inputs: Mapping[str, tuple[float, float, int]] | None = None) -> str:
+    """Write ``linkage`` as an IMP-2000 style deck that :func:`parse_deck` reads back to the same
+    bodies, joints, points and inputs.
+
+    Written: TITLE, GROUND, one joint statement per joint (REVOLUTE, PRISM, CYLINDER, SCREW with
+    DATA SCREW, SPHERE, UJOINT, PLANE, RIGID) in linkage order, POINT statements,
+    ``DATA LINK(link, LINK)`` for every link whose design pose is not the identity (before any
+    other data on it), ``DATA LINK`` for both sides of every joint in global coordinates at the
+    design position, ``DATA POINT(p, LINK)``, ``DATA POSITION`` for the inputs, EXECUTE and END.
+    Numbers are written with full precision (shortest round-trip repr). Masses and force elements
+    are not written.
+
+    Parameters
+    ----------
+    linkage : Linkage
+    length_unit_m : float
+        Size of one deck length unit [m].
+    title : str, optional
+        Default: the linkage name.
+    inputs : mapping joint -> (start [rad | m], increment [rad | m], nsteps), optional
+        Default: every input of the linkage at its design value, increment 0, nsteps 0.
+
+    Returns
+    -------
+    str
+        The deck text.
+
+    Raises
+    ------
+    ModelError
+        Names that are not IMP words, an input joint that does not have exactly one variable,
+        non-finite numbers.
+    """
+    if not (math.isfinite(length_unit_m) and length_unit_m > 0.0):
+        raise ModelError(f"write_deck: length_unit_m must be positive, got {length_unit_m!r}")
+    _check_names(linkage)
+    unit = float(length_unit_m)
+    text = (title if title is not None else linkage.name).replace("$", " ")[:63]
+    out = [f"TITLE = {text}", f"REMARK/ WRITTEN BY linkage.io.imp; LENGTH UNIT {unit!r} M",
+           f"GROUND = {linkage.ground.name}"]
+    for j in linkage.joints:
+        out.append(f"{_STATEMENT_OF[j.type]}({j.body1}, {j.body2}) = {j.name}")
+    for body in linkage.bodies:
+        names = [p.name for p in linkage.points if p.body == body.name]
+        for k in range(0, len(names), 30):
+            out += _wrap(f"POINT({body.name}) =", names[k:k + 30])
+    for body in linkage.bodies:
+        if not body.design_pose.isclose(Pose.identity(), atol=0.0):
+            out += _wrap(f"DATA LINK({body.name}, LINK) =", _frame_points(body.design_pose, unit), " / ")
+    for j in linkage.joints:
+        for link, frame in ((j.body1, j.frame1), (j.body2, j.frame2)):
+            X_GE = linkage.body(link).design_pose * frame
+            out += _wrap(f"DATA LINK({link}, {j.name}) =", _frame_points(X_GE, unit), " / ")
+        if j.type is JointType.SCREW:
+            out.append(f"DATA SCREW({j.name}) = {_num(j.pitch * 2.0 * math.pi / unit)}")
+    for p in linkage.points:
+        out += _wrap(f"DATA POINT({p.name}, LINK) =", [_num(v / unit) for v in p.position])
+    for name, (start, inc, n) in _writer_inputs(linkage, inputs).items():
+        j = linkage.joint(name)
+        s, d = (float(joint_from_si(j, [v], unit)[0]) for v in (start, inc))
+        out += _wrap(f"DATA POSITION({name}) =", [_num(s), _num(d), str(int(n))])
+    out += ["EXECUTE", "END"]
+    return "\n".join(out) + "\n"
+
+
+def _writer_inputs(linkage: Linkage, inputs: Mapping[str, tuple[float, float, int]] | None
+                   ) -> dict[str, tuple[float, float, int]]:
+    if inputs is None:
+        inputs = {n: (float(design_joint_values(linkage)[n][0]) if linkage.joint(n).type.dof == 1
+                      else 0.0, 0.0, 0) for n in linkage.inputs}
+    for n in inputs:
+        if linkage.joint(n).type.dof != 1:
+            raise ModelError(f"write_deck: input joint {n!r} has {linkage.joint(n).type.dof} "
+                             "variables; DATA POSITION takes 1-DOF joints only")
+    return dict(inputs)
+
+
+def design_joint_values(linkage: Linkage) -> dict[str, FloatArray]:
+    """Joint variables [rad | m] read from the frames at the design position (IMP section 3.4),
+    without compiling: X_J1J2 = frame1^-1 X_G1^-1 X_G2 frame2, projected on the joint type."""
+    out: dict[str, FloatArray] = {}
+    for j in linkage.joints:
+        X = (j.frame1.inverse() * linkage.body(j.body1).design_pose.inverse()
+             * linkage.body(j.body2).design_pose * j.frame2)
+        out[j.name] = joint_variables(j.type, X.rotation, X.translation, _pitch(j))[0]
+    return out
+
+
+__all__ = ["Deck", "DeckRun", "DeckWarning", "ForceStatement", "Request", "Statement", "Tolerance",
+           "parse_deck", "read_deck", "run_deck", "write_deck", "split_statements", "tokenize",
+           "joint_to_si", "joint_from_si", "design_joint_values"]
