@@ -74,6 +74,7 @@ class Model:
     body_joint: dict[str, int]            # body name -> pin joint carrying it
     body_placement: dict[str, Pose]       # body frame in its pin joint frame
     point_frames: dict[str, int]
+    body_frames: dict[str, int]
     n_constraints: int
     row_is_length: NDArray[np.bool_]      # True for rows in metres, False for dimensionless rows
     col_is_length: NDArray[np.bool_]      # True for tangent directions in metres
@@ -244,6 +245,8 @@ def compile_linkage(linkage: Linkage) -> Model:
     point_frames = {p.name: tree.add_frame(f"point:{p.name}", body_joint[p.body],
                                            body_place[p.body] * Pose(np.eye(3), p.position))
                     for p in linkage.points}
+    body_frames = {b.name: tree.add_frame(f"body:{b.name}", body_joint[b.name], body_place[b.name])
+                   for b in linkage.bodies}
     tree.finalize()
 
     records: list[JointRecord] = []
@@ -273,21 +276,45 @@ def compile_linkage(linkage: Linkage) -> Model:
                 kinds = ("angle",)
             for k, kind in enumerate(kinds):
                 col_len[rec.idx_v + k] = kind == "length"
-    design_q = tree.neutral()
+    design_q = _configuration_from_poses(tree, edges, joint_pin, {b.name: b.design_pose for b in linkage.bodies})
+    loops = tuple(_loop_of_cut(parent, c) for c in cuts)
+    return Model(linkage, tree, tuple(records), tuple(r for r in records if not r.is_tree), loops,
+                 body_joint, body_place, point_frames, body_frames, row_off, np.array(row_len, dtype=bool),
+                 col_len, _length_scale(linkage), design_q, parent)
+
+
+def _configuration_from_poses(tree: PinTree, edges: list[tuple[Joint, str, str, bool]],
+                              joint_pin: dict[str, tuple[int, bool]], poses: dict[str, Pose]) -> FloatArray:
+    q = tree.neutral()
     for j, pb, cb, rev in edges:
         jid, _ = joint_pin[j.name]
         if jid < 0:
             continue
-        X_G1 = linkage.body(j.body1).design_pose
-        X_G2 = linkage.body(j.body2).design_pose
-        X_12 = j.frame1.inverse() * X_G1.inverse() * X_G2 * j.frame2
+        X_12 = j.frame1.inverse() * poses[j.body1].inverse() * poses[j.body2] * j.frame2
         qj = pin_coordinates(j.type, rev, X_12, j.pitch)
         iq, nqj, _, _ = tree.joint_index(jid)
-        design_q[iq:iq + nqj] = qj
-    loops = tuple(_loop_of_cut(parent, c) for c in cuts)
-    return Model(linkage, tree, tuple(records), tuple(r for r in records if not r.is_tree), loops,
-                 body_joint, body_place, point_frames, row_off, np.array(row_len, dtype=bool),
-                 col_len, _length_scale(linkage), design_q, parent)
+        q[iq:iq + nqj] = qj
+    return q
+
+
+def configuration_from_body_poses(model: Model, poses: dict[str, tuple[FloatArray, FloatArray]]) -> FloatArray:
+    """The configuration (nq,) of ``model`` whose tree joints best realise the given world poses
+    of the bodies (rotation (3, 3), origin (3,)) - e.g. to carry a configuration over to a variant
+    of a linkage with some bodies removed (bodies missing from ``poses`` keep their design pose)."""
+    full = {b.name: b.design_pose for b in model.linkage.bodies}
+    for name, (R, p) in poses.items():
+        if name in full:
+            full[name] = Pose(R, p)
+    edges = []
+    joint_pin = {}
+    for rec in model.records:
+        if rec.is_tree:
+            j = rec.joint
+            rev = rec.reversed
+            pb, cb = (j.body2, j.body1) if rev else (j.body1, j.body2)
+            edges.append((j, pb, cb, rev))
+            joint_pin[j.name] = (rec.pin_joint, rev)
+    return _configuration_from_poses(model.tree, edges, joint_pin, full)
 
 
 def _row_units(jt: JointType) -> list[bool]:
@@ -317,4 +344,4 @@ def _length_scale(linkage: Linkage) -> float:
     return span if span > 1e-12 else 1.0
 
 
-__all__ = ["Model", "JointRecord", "LoopInfo", "compile_linkage"]
+__all__ = ["Model", "JointRecord", "LoopInfo", "compile_linkage", "configuration_from_body_poses"]

@@ -43,7 +43,7 @@ from types import MappingProxyType
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..analysis import (ClosureResult, MobilityOptions, MobilityResult, SweepResult, acceleration,
                         close_loops, mobility, sweep, velocity)
@@ -467,15 +467,16 @@ class _Parser:
         if kw in ("TITLE", "SYSTEM"):
             self._title(st.text)
             return True
+        words = _WORD.findall(st.text)
+        if kw == "STORE" and len(words) > 1 and _keyword(words[1]) == "INPUT":
+            target = st.text.split("=", 1)[1].strip() if "=" in st.text else None
+            self.requests.append(Request("STORE", "INPUT", (), st.line, target))
+            return True
         toks = tokenize(st, source=self.source)
         if not toks or toks[0].is_number or kw is None:
             raise self.error(f"unknown statement {(toks[0].text if toks else '')!r}")
         if len(toks) > MAX_TOKENS:
             self.warn(f"{len(toks)} words and numbers; IMP reads at most {MAX_TOKENS - 1}")
-        if kw == "STORE" and len(toks) > 1 and _keyword(toks[1].text) == "INPUT":
-            target = st.text.split("=", 1)[1].strip() if "=" in st.text else None
-            self.requests.append(Request("STORE", "INPUT", (), st.line, target))
-            return True
         handler = self._handlers().get(kw)
         if handler is None:
             if kw in _UNSUPPORTED_JOINTS:
@@ -537,8 +538,11 @@ class _Parser:
 
     def _delete_joint(self, name: str) -> None:
         del self.joints[name]
-        for table in (self.raw_inputs, self.raw_motions, self.raw_pairs, *self.raw_rates.values()):
-            table.pop(name, None)
+        self.raw_inputs.pop(name, None)
+        self.raw_motions.pop(name, None)
+        self.raw_pairs.pop(name, None)
+        for rates in self.raw_rates.values():
+            rates.pop(name, None)
 
     def _points(self, kw: str, toks: list[_Token]) -> bool:
         if len(toks) < 2:
@@ -799,7 +803,7 @@ def _pitch(joint: Joint) -> float:
     return joint.pitch if joint.type is JointType.SCREW else 0.0
 
 
-def joint_to_si(joint: Joint, values: Sequence[float], unit: float, *, rates: bool = False
+def joint_to_si(joint: Joint, values: ArrayLike, unit: float, *, rates: bool = False
                 ) -> FloatArray:
     """Deck values of a joint's variables -> SI values of our variables.
 
@@ -830,7 +834,7 @@ def _scalar_to_si(joint: Joint, value: float, unit: float) -> float:
     return float(joint_to_si(joint, [value], unit)[0])
 
 
-def joint_from_si(joint: Joint, values: Sequence[float], unit: float, *, rates: bool = False
+def joint_from_si(joint: Joint, values: ArrayLike, unit: float, *, rates: bool = False
                   ) -> FloatArray:
     """Inverse of :func:`joint_to_si`: SI values of our variables -> deck values."""
     x = np.asarray(values, dtype=float)
@@ -869,8 +873,8 @@ def _assemble(p: _Parser, statements: Sequence[Statement], last_line: int) -> De
         linkage = b.build()
     except ModelError as e:
         raise DeckError(str(e), line=last_line, source=p.source) from e
-    for j in linkage.joints:
-        _check_design_data(p, linkage, j)
+    for joint in linkage.joints:
+        _check_design_data(p, linkage, joint)
     _check_rates_and_requests(p, linkage)
     return _make_deck(p, linkage, statements)
 
@@ -1289,7 +1293,8 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
             notes.append("no DATA POSITION: the design position alone is analysed")
     else:
         start, inc, n = deck.inputs[input_joint]
-        sw = sweep(model, input_joint, start + inc * np.arange(n + 1), q0=design.q, fixed_inputs=held)
+        sw = sweep(model, input_joint, [start + inc * k for k in range(n + 1)], q0=design.q,
+                   fixed_inputs=held)
         qs, its, norms, status, reached = sw.q, sw.iterations, sw.residual_norm, sw.status, sw.values
         if not sw.completed:
             notes.append(sw.reason)
@@ -1298,11 +1303,20 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
     if status is SolverStatus.CONVERGED and not rate_ok:
         status = SolverStatus.SINGULAR_JACOBIAN
     unit = deck.length_unit_m
-    in_vals = (joint_from_si(deck.linkage.joint(input_joint), reached, unit)
-               if input_joint is not None and len(reached) else np.zeros(0))
+    in_vals = (np.array([joint_from_si(deck.linkage.joint(input_joint), [v], unit)[0] for v in reached])
+               if input_joint is not None else np.zeros(0))
+    f = tables.frozen
     return DeckRun(deck.title, input_joint, np.asarray(in_vals, dtype=float),
-                   *tables.as_tuple(), design, mob, sw, status, np.asarray(its, dtype=np.int64),
-                   np.asarray(norms, dtype=float), tables.rate_status, tuple(notes), unit)
+                   joint_positions=f(tables.joint_positions), joint_origins=f(tables.joint_origins),
+                   point_positions=f(tables.point_positions), link_positions=f(tables.link_positions),
+                   spring_lengths=f(tables.spring_lengths),
+                   joint_velocities=f(tables.joint_velocities),
+                   point_velocities=f(tables.point_velocities),
+                   joint_accelerations=f(tables.joint_accelerations),
+                   point_accelerations=f(tables.point_accelerations), design=design, mobility=mob,
+                   sweep=sw, status=status, iterations=np.asarray(its, dtype=np.int64),
+                   residual_norm=np.asarray(norms, dtype=float), rate_status=tables.rate_status,
+                   notes=tuple(notes), length_unit_m=unit)
 
 
 @dataclass
@@ -1318,13 +1332,10 @@ class _Tables:
     point_accelerations: dict[str, list[FloatArray]] = field(default_factory=dict)
     rate_status: tuple[str, ...] = ()
 
-    def as_tuple(self) -> tuple[Mapping[str, FloatArray], ...]:
-        out = []
-        for t in (self.joint_positions, self.joint_origins, self.point_positions,
-                  self.link_positions, self.spring_lengths, self.joint_velocities,
-                  self.point_velocities, self.joint_accelerations, self.point_accelerations):
-            out.append(MappingProxyType({k: np.array(v, dtype=float) for k, v in t.items()}))
-        return tuple(out)
+    @staticmethod
+    def frozen(table: Mapping[str, list[FloatArray]]) -> Mapping[str, FloatArray]:
+        """Rows stacked into arrays, in a read-only mapping."""
+        return MappingProxyType({k: np.array(v, dtype=float) for k, v in table.items()})
 
 
 def _evaluate(model: Model, deck: Deck, qs: FloatArray, wanted: _Wanted, input_joint: str | None,
@@ -1430,26 +1441,28 @@ def _num(x: float) -> str:
     return repr(float(x) + 0.0)
 
 
-def _wrap(head: str, items: Sequence[str], sep: str = ", ") -> list[str]:
-    """One statement as lines of at most 72 columns, continued with ``$``."""
+def _wrap(head: str, items: Sequence[str]) -> list[str]:
+    """One statement as lines of at most 72 columns: ``head`` then the blank-separated
+    ``items``, continued with `` $`` where a line would overflow."""
     lines: list[str] = []
     cur = head
-    for k, item in enumerate(items):
-        piece = (" " if k == 0 else sep) + item
-        if len(cur) + len(piece) > COLUMNS - 2:
-            lines.append(cur + (sep.rstrip() if k else "") + " $")
+    for item in items:
+        if len(cur) + 1 + len(item) > COLUMNS - 2:
+            lines.append(cur + " $")
             cur = "    " + item
         else:
-            cur += piece
+            cur += " " + item
     lines.append(cur)
     return lines
 
 
 def _frame_points(X: Pose, unit: float) -> list[str]:
-    """P1 (origin), P2 (on +z), P3 (on +x) of frame X [m] as nine deck numbers."""
+    """P1 (origin) / P2 (on +z) / P3 (on +x) of frame X [m] as nine deck numbers."""
     o = X.translation / unit
-    pts = (o, o + X.rotation[:, 2], o + X.rotation[:, 0])
-    return [" ".join(_num(v) for v in p) for p in pts]
+    out: list[str] = []
+    for k, pt in enumerate((o, o + X.rotation[:, 2], o + X.rotation[:, 0])):
+        out += (["/"] if k else []) + [_num(v) for v in pt]
+    return out
 
 
 def _check_names(linkage: Linkage) -> None:
@@ -1514,11 +1527,11 @@ def write_deck(linkage: Linkage, *, length_unit_m: float = 1.0, title: str | Non
             out += _wrap(f"POINT({body.name}) =", names[k:k + 30])
     for body in linkage.bodies:
         if not body.design_pose.isclose(Pose.identity(), atol=0.0):
-            out += _wrap(f"DATA LINK({body.name}, LINK) =", _frame_points(body.design_pose, unit), " / ")
+            out += _wrap(f"DATA LINK({body.name}, LINK) =", _frame_points(body.design_pose, unit))
     for j in linkage.joints:
         for link, frame in ((j.body1, j.frame1), (j.body2, j.frame2)):
             X_GE = linkage.body(link).design_pose * frame
-            out += _wrap(f"DATA LINK({link}, {j.name}) =", _frame_points(X_GE, unit), " / ")
+            out += _wrap(f"DATA LINK({link}, {j.name}) =", _frame_points(X_GE, unit))
         if j.type is JointType.SCREW:
             out.append(f"DATA SCREW({j.name}) = {_num(j.pitch * 2.0 * math.pi / unit)}")
     for p in linkage.points:

@@ -1,0 +1,321 @@
+"""Static forces by virtual work / Lagrange multipliers (IMP's force analysis, seed 003
+chapter III): input forces, every joint's reaction wrench, element forces, statically
+indeterminate components, and the seed 003 tension-only procedure for ligament links.
+
+Equilibrium: Q(q) + Phi_q^T lambda + D^T tau_in = 0, where Q is the generalised applied force
+(loads, springs, ligaments, gravity), lambda the closure multipliers and tau_in the forces at the
+input joints (D: their variable rows). A closure row i puts the wrench lambda_i w1_i on body 1
+and lambda_i w2_i on body 2 (w1, w2: its coefficients on the two frames' world-aligned
+Jacobians), so every joint's reaction follows from lambda; tree-joint reactions come from the
+balance of the sub-tree they carry.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..compiled import Model, compile_linkage, configuration_from_body_poses
+from ..constraints import _row_plan, body_poses, joint_variable_rows, residual_and_jacobian
+from ..exceptions import ModelError
+from ..loads import ElementState, evaluate_loads, joint_dual_wrench
+from ..model import JointType, Linkage, LinkageBuilder
+from ..results import SolverStatus, freeze_arrays
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class JointReaction:
+    """Force [N] and moment [N m] exerted by link 1 on link 2 through the joint (constraint plus
+    the joint's own springs, applied and input forces), components along link 2's element axes
+    (u', v', w'), moment about its origin. None marks a statically indeterminate component."""
+
+    force: tuple[float | None, float | None, float | None]
+    moment: tuple[float | None, float | None, float | None]
+
+    def as_dict(self) -> dict[str, list[float | None]]:
+        return {"force": list(self.force), "moment": list(self.moment)}
+
+
+@dataclass(frozen=True, slots=True)
+class StaticForcesResult:
+    """Static force analysis at one configuration.
+
+    input_forces: joint -> forces on its variables [N | N m] (None where indeterminate);
+    reactions: joint -> JointReaction; elements: element states (tensions etc.);
+    residual: max |Q + Phi_q^T lambda + D^T tau| [N | N m] (non-zero: the loads cannot be held,
+    status INFEASIBLE); redundant: cut-joint rows whose multipliers are not determined;
+    body_residual: max over bodies of the force / moment balance of the reported wrenches.
+    """
+
+    q: FloatArray
+    status: SolverStatus
+    input_forces: Mapping[str, tuple[float | None, ...]]
+    reactions: Mapping[str, JointReaction]
+    elements: tuple[ElementState, ...]
+    multipliers: FloatArray
+    residual: float
+    rank: int
+    indeterminate: int
+    redundant: tuple[str, ...]
+    body_residual: float
+    iterations: int = 1
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self, "q", "multipliers")
+
+    @property
+    def converged(self) -> bool:
+        return self.status is SolverStatus.CONVERGED
+
+    def raise_if_failed(self) -> "StaticForcesResult":
+        if not self.converged:
+            from ..exceptions import SingularConfigurationError
+            raise SingularConfigurationError(self.message, self)
+        return self
+
+    def element(self, name: str) -> ElementState:
+        for e in self.elements:
+            if e.name == name:
+                return e
+        raise ModelError(f"unknown element {name!r}; known: {[e.name for e in self.elements]}")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status.value,
+            "reactions": {j: r.as_dict() for j, r in self.reactions.items()},
+            "input_forces": {j: list(v) for j, v in self.input_forces.items()},
+            "elements": {e.name: {"kind": e.kind, "force": e.force if not isinstance(e.force, tuple) else list(e.force),
+                                  "length": e.length, "slack": e.slack} for e in self.elements},
+            "residual": self.residual, "rank": self.rank, "indeterminate": self.indeterminate,
+            "redundant_constraints": list(self.redundant), "body_residual": self.body_residual,
+            "message": self.message,
+        }
+
+
+def constraint_row_wrenches(model: Model, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Per closure row i, the wrenches (6,) that lambda_i = 1 puts on body 1 and on body 2 of
+    its cut joint (world axes; moments about the world origin). Shapes (m, 6), (m, 6)."""
+    m = model.n_constraints
+    W1 = np.zeros((m, 6))
+    W2 = np.zeros((m, 6))
+    if m == 0:
+        return W1, W2
+    plan = _row_plan(model)
+    p, R = model.tree.frame_poses(q, list(plan.frames))
+    p1, p2, R1, R2 = p[0::2], p[1::2], R[0::2], R[1::2]
+
+    def put(row: int, k: int, w1: FloatArray, w2: FloatArray) -> None:
+        # LWA coefficients (force, moment about the frame origin) -> moment about world origin
+        W1[row] = np.concatenate([w1[:3], w1[3:] + np.cross(p1[k], w1[:3])])
+        W2[row] = np.concatenate([w2[:3], w2[3:] + np.cross(p2[k], w2[:3])])
+
+    for row, k, c in zip(*plan.pos):
+        e = np.zeros(3)
+        e[c] = 1.0
+        put(row, k, np.concatenate([e, np.zeros(3)]), np.concatenate([-e, np.zeros(3)]))
+    for row, k, ia, ib in zip(*plan.dot):
+        n = np.cross(R1[k][:, ia], R2[k][:, ib])
+        put(row, k, np.concatenate([np.zeros(3), n]), np.concatenate([np.zeros(3), -n]))
+    for row, k, ia in zip(*plan.off):
+        a = R1[k][:, ia]
+        d = p2[k] - p1[k]
+        put(row, k, np.concatenate([-a, np.cross(a, d)]), np.concatenate([a, np.zeros(3)]))
+    for k, row in plan.screws:
+        rec = model.cut_records[k]
+        x1, y1, z1 = R1[k].T
+        x2, y2 = R2[k][:, 0], R2[k][:, 1]
+        d = p2[k] - p1[k]
+        A, B = float(y1 @ x2), float(x1 @ x2)
+        N = A * A + B * B
+        nA, nB = np.cross(y1, x2), np.cross(x1, x2)
+        ang = (B * nA - A * nB) / N
+        w1 = np.concatenate([-z1, np.cross(z1, d) - rec.joint.pitch * ang])
+        w2 = np.concatenate([z1, rec.joint.pitch * ang])
+        put(row, k, w1, w2)
+    return W1, W2
+
+
+def _subtrees(model: Model) -> dict[str, set[str]]:
+    """For each tree joint, the bodies on its child side."""
+    children: dict[str, list[str]] = {}
+    for body, par in model.tree_parent.items():
+        if par is not None:
+            children.setdefault(par[0], []).append(body)
+    out: dict[str, set[str]] = {}
+    for body, par in model.tree_parent.items():
+        if par is None:
+            continue
+        stack, sub = [body], set()
+        while stack:
+            b = stack.pop()
+            sub.add(b)
+            stack.extend(children.get(b, []))
+        out[par[1]] = sub
+    return out
+
+
+def _to_joint_frame(W: FloatArray, R2: FloatArray, p2: FloatArray) -> FloatArray:
+    """World wrench(es) (..., 6) [F, M about origin] -> J2 axes, moment about the J2 origin."""
+    F = W[..., :3]
+    M = W[..., 3:] - np.cross(p2, F)
+    return np.concatenate([F @ R2, M @ R2], axis=-1)
+
+
+def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
+                  elements: Sequence[Any] | None = None, tol: float = 1e-9) -> StaticForcesResult:
+    """Static forces at the closed configuration ``q`` (nq,) under the linkage's elements (or
+    ``elements``) and gravity, with the variables of the ``inputs`` joints held by unknown input
+    (driving) forces.
+
+    Returns
+    -------
+    StaticForcesResult
+        status INFEASIBLE when the loads cannot be balanced by the constraints and inputs (the
+        mechanism would move: hold its free coordinates with ``inputs``); indeterminate reaction
+        components (redundant constraints) are None, never an arbitrary number.
+    """
+    q = model.check_configuration(q)
+    for name in inputs:
+        model.record(name)
+    loads = evaluate_loads(model, q, elements=elements)
+    _, Phi_q = residual_and_jacobian(model, q)
+    names = list(inputs)
+    if names:
+        _, D, _ = joint_variable_rows(model, q, names)
+    else:
+        D = np.zeros((0, model.nv))
+    m, k = model.n_constraints, D.shape[0]
+    A = np.hstack([Phi_q.T, D.T])
+    b = -loads.Q
+    scale = max(1.0, float(np.max(np.abs(b))) if b.size else 1.0)
+    if A.shape[1]:
+        U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+        rank = int(np.sum(sv > tol * max(1.0, float(sv[0])))) if sv.size else 0
+        x = Vt[:rank].T @ ((U[:, :rank].T @ b) / sv[:rank]) if rank else np.zeros(A.shape[1])
+        null = Vt[rank:].T
+    else:
+        rank, x, null = 0, np.zeros(0), np.zeros((0, 0))
+    residual = float(np.max(np.abs(A @ x - b))) if b.size else 0.0
+    lam, tau = x[:m], x[m:]
+
+    # wrenches on bodies as affine functions of x = (lambda, tau): W = W0 + C x. For every joint:
+    # W0 (its own elements' wrench on body 2; -W0 on body 1), C2 / C1 (per unit x on body 2 / 1).
+    W1r, W2r = constraint_row_wrenches(model, q)
+    nx = m + k
+    cut_rows = {r.name: (r.row_offset, r.row_offset + r.type.constraint_rows) for r in model.cut_records}
+    pairs: dict[str, tuple[FloatArray, FloatArray, FloatArray]] = {}
+    for rec in model.records:
+        W0 = loads.joint_wrenches.get(rec.name, np.zeros(6)).copy()
+        C2 = np.zeros((6, nx))
+        C1 = np.zeros((6, nx))
+        if rec.name in cut_rows:
+            lo, hi = cut_rows[rec.name]
+            C2[:, lo:hi] = W2r[lo:hi].T
+            C1[:, lo:hi] = W1r[lo:hi].T
+        pairs[rec.name] = (W0, C2, C1)
+    col = m
+    for name in names:
+        rec = model.record(name)
+        for kk in range(rec.type.dof):
+            unit = np.zeros(rec.type.dof)
+            unit[kk] = 1.0
+            w = joint_dual_wrench(model, q, name, unit)
+            pairs[name][1][:, col] += w
+            pairs[name][2][:, col] -= w
+            col += 1
+    body_ext = {bd.name: loads.body_wrenches.get(bd.name, np.zeros(6)) for bd in model.linkage.bodies}
+    subtree = _subtrees(model)
+    frames: list[int] = []
+    for rec in model.records:
+        frames += [rec.frame1, rec.frame2]
+    P, R = model.tree.frame_poses(q, frames)
+    reactions_world: dict[str, tuple[FloatArray, FloatArray]] = {}
+    for rec in model.records:
+        if not rec.is_tree:
+            W0, C2, _ = pairs[rec.name]
+            reactions_world[rec.name] = (W0, C2)
+            continue
+        sub = subtree[rec.name]
+        S0 = sum((body_ext[bn] for bn in sub), np.zeros(6))
+        SC = np.zeros((6, nx))
+        for other in model.records:
+            if other.name == rec.name:
+                continue
+            W0, C2, C1 = pairs[other.name]
+            if other.joint.body2 in sub:
+                S0 = S0 + W0
+                SC += C2
+            if other.joint.body1 in sub:
+                S0 = S0 - W0
+                SC += C1
+        # the parent -> child wrench balances the rest of the sub-tree; child = body 2 unless reversed
+        sign = -1.0 if not rec.reversed else 1.0
+        reactions_world[rec.name] = (sign * S0, sign * SC)
+    reactions: dict[str, JointReaction] = {}
+    indeterminate = 0
+    for kk, rec in enumerate(model.records):
+        W0, C = reactions_world[rec.name]
+        p2, R2 = P[2 * kk + 1], R[2 * kk + 1]
+        loc0 = _to_joint_frame(W0, R2, p2)
+        locC = _to_joint_frame(C.T, R2, p2).T           # (6, nx)
+        value = loc0 + locC @ x
+        comps: list[float | None] = []
+        for i in range(6):
+            c = locC[i]
+            if null.size and np.linalg.norm(null.T @ c) > 1e-7 * max(1.0, np.linalg.norm(c)):
+                comps.append(None)
+                indeterminate += 1
+            else:
+                comps.append(float(value[i]))
+        reactions[rec.name] = JointReaction(tuple(comps[:3]), tuple(comps[3:]))  # type: ignore[arg-type]
+    input_forces: dict[str, tuple[float | None, ...]] = {}
+    col = m
+    for name in names:
+        n = model.record(name).type.dof
+        vals: list[float | None] = []
+        for i in range(n):
+            e = np.zeros(nx)
+            e[col + i] = 1.0
+            determinate = not (null.size and np.linalg.norm(null.T @ e) > 1e-7)
+            vals.append(float(tau[i + col - m]) if determinate else None)
+        input_forces[name] = tuple(vals)
+        col += n
+    redundant = []
+    if null.size:
+        involved = np.max(np.abs(null[:m]), axis=1) > 1e-7 if m else np.zeros(0, bool)
+        for rec in model.cut_records:
+            rows = np.nonzero(involved[rec.row_offset:rec.row_offset + rec.type.constraint_rows])[0]
+            redundant += [f"{rec.name}[{int(r)}]" for r in rows]
+    # balance of every body with the reported (full) wrenches
+    body_res = 0.0
+    for body in model.linkage.bodies:
+        if body.is_ground:
+            continue
+        total = body_ext[body.name].copy()
+        for rec in model.records:
+            W0, C = reactions_world[rec.name]
+            W = W0 + C @ x
+            if rec.joint.body2 == body.name:
+                total += W
+            if rec.joint.body1 == body.name:
+                total -= W     # action and reaction (exact at closure)
+        body_res = max(body_res, float(np.max(np.abs(total))))
+    status = SolverStatus.CONVERGED
+    msg = "static equilibrium solved"
+    if residual > tol * scale * 1e3:
+        status = SolverStatus.INFEASIBLE
+        msg = (f"the applied loads cannot be held by the constraints and inputs {names}: unbalanced "
+               f"generalised force {residual:.3e}; the mechanism would move (give inputs for its "
+               f"{model.nv - rank} free coordinate(s))")
+    elif redundant:
+        msg = f"statically indeterminate: redundant constraint rows {redundant}"
+    return StaticForcesResult(q, status, input_forces, reactions, tuple(loads.elements), lam, residual,
+                              rank, indeterminate, tuple(redundant), body_res, 1, msg)
+
+
+__all__ = ["JointReaction", "StaticForcesResult", "static_forces", "constraint_row_wrenches"]

@@ -1,0 +1,208 @@
+"""Evaluation of the applied loads of a linkage at a state: generalised forces, potential
+energy, element forces, and the wrench each load puts on each body (world axes, moments about
+the world origin) for joint reactions and body balances."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .compiled import Model
+from .constraints import body_poses, joint_variable_rows
+from .exceptions import ModelError
+from .forces import (BlankevoortLaw, BodyTorque, JointDamper, JointForce, JointSpring, Ligament,
+                     PointDamper, PointForce, PointSpring)
+from .joints import joint_variables
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class ElementState:
+    """One element at a state: ``force`` is the tension [N] of a two-point element, the
+    magnitude of an applied load, or the joint-variable forces of a joint element; ``length``
+    [m] for two-point elements (else NaN is never used: None)."""
+
+    name: str
+    kind: str
+    force: float | tuple[float, ...]
+    length: float | None = None
+    slack: bool = False
+    energy: float = 0.0
+
+
+@dataclass(slots=True)
+class LoadEvaluation:
+    """Loads at (q, v). Q: generalised applied force (nv,); potential [J]; elements: states;
+    body_wrenches: body -> (6,) [F (N, world), M about world origin (N m)], from external loads,
+    two-point elements and gravity; joint_wrenches: joint -> (6,) wrench on its body 2 from the
+    joint's own elements (the opposite acts on body 1)."""
+
+    Q: FloatArray
+    potential: float
+    elements: list[ElementState]
+    body_wrenches: dict[str, FloatArray]
+    joint_wrenches: dict[str, FloatArray]
+    conservative: bool
+
+
+def joint_dual_wrench(model: Model, q: FloatArray, joint: str, f: FloatArray) -> FloatArray:
+    """Wrench (6,) on body 2 (world axes, moment about the world origin) that does the work
+    f . dx of generalised forces ``f`` on the variables x of ``joint``; body 1 gets the opposite."""
+    rec = model.record(joint)
+    p, R = model.tree.frame_poses(q, [rec.frame1, rec.frame2])
+    R12 = R[0].T @ R[1]
+    p12 = R[0].T @ (p[1] - p[0])
+    _, D = joint_variables(rec.type, R12, p12, rec.joint.pitch)
+    w_loc = D.T @ np.asarray(f, dtype=float)          # (F, M) in J2 axes about the J2 origin
+    F = R[1] @ w_loc[:3]
+    M = R[1] @ w_loc[3:] + np.cross(p[1], F)
+    return np.concatenate([F, M])
+
+
+def _add(store: dict[str, FloatArray], body: str, F: FloatArray, point: FloatArray, M: FloatArray | None = None) -> None:
+    w = store.setdefault(body, np.zeros(6))
+    w[:3] += F
+    w[3:] += np.cross(point, F) + (0.0 if M is None else M)
+
+
+def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
+                   elements: Sequence[Any] | None = None, gravity: bool = True) -> LoadEvaluation:
+    """Generalised applied forces and potential energy of ``elements`` (default: the linkage's)
+    and gravity at (q, v) (v = 0 if omitted: dampers then give nothing)."""
+    q = model.check_configuration(q)
+    nv = model.nv
+    vv = np.zeros(nv) if v is None else model.check_velocity(v)
+    elems = model.linkage.elements if elements is None else elements
+    Q = np.zeros(nv)
+    V = 0.0
+    states: list[ElementState] = []
+    bw: dict[str, FloatArray] = {}
+    jw: dict[str, FloatArray] = {}
+    conservative = True
+    points = {p.name: p for p in model.linkage.points}
+    needed = sorted({n for e in elems for n in _points_of(e)})
+    frames = [model.frame_of_point(n) for n in needed]
+    body_names = sorted({e.body for e in elems if isinstance(e, BodyTorque)})
+    frames += [model.body_frames[b] for b in body_names]
+    if frames:
+        P, _, J = model.tree.frame_jacobians(q, frames)
+        idx = {n: k for k, n in enumerate(needed)}
+        bidx = {b: len(needed) + k for k, b in enumerate(body_names)}
+    for e in elems:
+        if isinstance(e, (PointSpring, Ligament, PointDamper)):
+            ia, ib = idx[e.point_a], idx[e.point_b]
+            d = P[ib] - P[ia]
+            L = float(np.linalg.norm(d))
+            if L < 1e-12:
+                raise ModelError(f"element {e.name!r}: its two points coincide (zero length)")
+            u = d / L
+            Jd = J[ib, :3] - J[ia, :3]
+            L_dot = float(u @ Jd @ vv)
+            if isinstance(e, PointDamper):
+                T, E = e.damping_Ns_per_m * L_dot, 0.0
+                conservative = False
+            else:
+                law = e.law() if isinstance(e, PointSpring) else e.law
+                T, E = law.force(L), law.energy(L)
+                if isinstance(law, BlankevoortLaw) and law.damping_Ns > 0:
+                    T += law.damping_force(L, L_dot)
+                    conservative = False
+            Q -= T * (u @ Jd)
+            V += E
+            _add(bw, points[e.point_a].body, T * u, P[ia])
+            _add(bw, points[e.point_b].body, -T * u, P[ib])
+            slack = isinstance(e, Ligament) and T == 0.0
+            kind = "spring" if isinstance(e, PointSpring) else ("damper" if isinstance(e, PointDamper) else "ligament")
+            states.append(ElementState(e.name, kind, float(T), L, slack, float(E)))
+        elif isinstance(e, PointForce):
+            ip = idx[e.point]
+            if e.direction is not None:
+                u = np.asarray(e.direction, dtype=float)
+                u = u / np.linalg.norm(u)
+                V -= e.magnitude_N * float(u @ P[ip])
+            else:
+                d = P[idx[e.along[1]]] - P[idx[e.along[0]]]
+                n = np.linalg.norm(d)
+                if n < 1e-12:
+                    raise ModelError(f"force {e.name!r}: the points of its line of action coincide")
+                u = d / n
+                conservative = False
+            F = e.magnitude_N * u
+            Q += J[ip, :3].T @ F
+            _add(bw, points[e.point].body, F, P[ip])
+            states.append(ElementState(e.name, "force", float(e.magnitude_N)))
+        elif isinstance(e, BodyTorque):
+            if e.axis is not None:
+                u = np.asarray(e.axis, dtype=float)
+                u = u / np.linalg.norm(u)
+            else:
+                d = P[idx[e.along[1]]] - P[idx[e.along[0]]]
+                u = d / np.linalg.norm(d)
+            M = e.magnitude_Nm * u
+            Q += J[bidx[e.body], 3:].T @ M
+            _add(bw, e.body, np.zeros(3), np.zeros(3), M)
+            conservative = False   # a constant torque on a body that turns in 3D has no potential
+            states.append(ElementState(e.name, "torque", float(e.magnitude_Nm)))
+        elif isinstance(e, (JointSpring, JointDamper, JointForce)):
+            x, D, is_angle = joint_variable_rows(model, q, [e.joint])
+            n = len(x)
+            vals = e.stiffness if isinstance(e, JointSpring) else (e.damping if isinstance(e, JointDamper) else e.values)
+            if len(vals) != n:
+                raise ModelError(f"element {e.name!r}: joint {e.joint!r} has {n} variables, got {len(vals)} values")
+            f = np.zeros(n)
+            E = 0.0
+            if isinstance(e, JointSpring):
+                for k in range(n):
+                    if vals[k] is not None:
+                        dx = x[k] - e.free_values[k]
+                        if is_angle[k]:
+                            dx = float(np.angle(np.exp(1j * dx)))
+                        f[k] = -vals[k] * dx
+                        E += 0.5 * vals[k] * dx * dx
+            elif isinstance(e, JointDamper):
+                xd = D @ vv
+                for k in range(n):
+                    if vals[k] is not None:
+                        f[k] = -vals[k] * xd[k]
+                conservative = False
+            else:
+                for k in range(n):
+                    if vals[k] is not None:
+                        f[k] = vals[k]
+                conservative = False
+            Q += D.T @ f
+            V += E
+            jw[e.joint] = jw.get(e.joint, np.zeros(6)) + joint_dual_wrench(model, q, e.joint, f)
+            kind = {JointSpring: "joint_spring", JointDamper: "joint_damper", JointForce: "joint_force"}[type(e)]
+            states.append(ElementState(e.name, kind, tuple(float(t) for t in f), None, False, float(E)))
+        else:
+            raise ModelError(f"unknown force element {e!r}")
+    if gravity and any(b.mass for b in model.linkage.bodies):
+        g = np.asarray(model.linkage.gravity, dtype=float)
+        if np.any(g != 0):
+            tau_g, _ = model.tree.rnea(q, np.zeros(nv), np.zeros(nv), [])
+            Q -= tau_g
+            V += model.tree.potential_energy(q)
+            poses = body_poses(model, q)
+            for b in model.linkage.bodies:
+                if b.mass is None or b.is_ground:
+                    continue
+                R, p = poses[b.name]
+                _add(bw, b.name, b.mass * g, R @ b.com + p)
+    return LoadEvaluation(Q, float(V), states, bw, jw, conservative)
+
+
+def _points_of(e: Any) -> list[str]:
+    if isinstance(e, (PointSpring, Ligament, PointDamper)):
+        return [e.point_a, e.point_b]
+    if isinstance(e, PointForce):
+        return [e.point] + list(e.along or ())
+    if isinstance(e, BodyTorque):
+        return list(e.along or ())
+    return []
+
+
+__all__ = ["ElementState", "LoadEvaluation", "evaluate_loads", "joint_dual_wrench"]
