@@ -1,0 +1,221 @@
+"""Spring-restrained equilibrium (seed 003, after Livermore 1967: Newton on the free
+generalised coordinates, [K]{dq} = {dF}) on the closure manifold, with a trust region and a
+line search on the total potential energy, and a stability verdict from the reduced stiffness."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..compiled import Model
+from ..constraints import joint_values, joint_variable_rows, residual_and_jacobian
+from ..exceptions import ConvergenceError
+from ..loads import ElementState, evaluate_loads
+from ..results import SolverStatus, freeze_arrays
+from ._common import column_scale, normalise_inputs
+from .position import ClosureOptions, close_loops
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EquilibriumOptions:
+    """force_tol: convergence on the reduced generalised force [N | N m] (scaled by the largest
+    applied generalised force); max_iter: Newton iterations (IMP ZERO(EQUILIB) default 25);
+    trust_radius: initial largest step in unit-free tangent coordinates; fd_step: step of the
+    finite-difference reduced stiffness; stability_tol: relative eigenvalue tolerance."""
+
+    force_tol: float = 1e-9
+    max_iter: int = 50
+    trust_radius: float = 0.2
+    fd_step: float = 1e-6
+    stability_tol: float = 1e-8
+    closure: ClosureOptions = field(default_factory=lambda: ClosureOptions(tol=1e-12))
+
+
+@dataclass(frozen=True, slots=True)
+class EquilibriumResult:
+    """Equilibrium: q (nq,); reduced_stiffness (f, f) [N/m | N m/rad] in the free coordinates
+    ``free_basis`` (nv, f); residual: max |reduced generalised force|; stability: 'stable'
+    (reduced stiffness positive definite), 'neutral' (singular), 'unstable' (a negative
+    eigenvalue), or 'rigid' (no free coordinate); potential [J]; elements: element states."""
+
+    q: FloatArray
+    status: SolverStatus
+    iterations: int
+    residual: float
+    reduced_stiffness: FloatArray
+    free_basis: FloatArray
+    stiffness_eigenvalues: FloatArray
+    stability: str
+    potential: float
+    elements: tuple[ElementState, ...]
+    message: str = ""
+    model: Model | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self, "q", "reduced_stiffness", "free_basis", "stiffness_eigenvalues")
+
+    @property
+    def converged(self) -> bool:
+        return self.status is SolverStatus.CONVERGED
+
+    @property
+    def joints(self) -> dict[str, FloatArray]:
+        assert self.model is not None
+        return joint_values(self.model, self.q)
+
+    def raise_if_failed(self) -> "EquilibriumResult":
+        if not self.converged:
+            raise ConvergenceError(self.message, self)
+        return self
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"status": self.status.value, "iterations": self.iterations, "residual": self.residual,
+                "stability": self.stability, "potential_J": self.potential,
+                "reduced_stiffness": self.reduced_stiffness.tolist(),
+                "elements": {e.name: {"kind": e.kind, "force": e.force if not isinstance(e.force, tuple)
+                                      else list(e.force), "length": e.length, "slack": e.slack}
+                             for e in self.elements},
+                "message": self.message}
+
+
+def _free_basis(model: Model, q: FloatArray, names: list[str]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Basis (nv, f) of the admissible motions (closure rows and held inputs fixed), in
+    tangent coordinates, orthonormal in unit-free coordinates; also Phi_q and D."""
+    _, J = residual_and_jacobian(model, q)
+    D = joint_variable_rows(model, q, names)[1] if names else np.zeros((0, model.nv))
+    A = np.vstack([J, D])
+    col_s = column_scale(model)
+    As = A * col_s[None, :]
+    if As.shape[0]:
+        _, sv, Vt = np.linalg.svd(As)
+        rank = int(np.sum(sv > 1e-9 * max(1.0, float(sv[0]))))
+        Ns = Vt[rank:].T
+    else:
+        Ns = np.eye(model.nv)
+    return Ns * col_s[:, None], J, D
+
+
+def _lagrangian_gradient(model: Model, q: FloatArray, lam: FloatArray, tau: FloatArray, names: list[str]) -> FloatArray:
+    """-(Q + Phi_q^T lam + D^T tau) at q with the multipliers held."""
+    Q = evaluate_loads(model, q).Q
+    _, J = residual_and_jacobian(model, q)
+    g = Q + J.T @ lam
+    if names:
+        g = g + joint_variable_rows(model, q, names)[1].T @ tau
+    return -g
+
+
+def reduced_stiffness(model: Model, q: FloatArray, names: list[str], N: FloatArray, h: float = 1e-6
+                      ) -> tuple[FloatArray, FloatArray]:
+    """Reduced stiffness K_r = N^T (d^2 L / dq^2) N (f, f) of the Lagrangian
+    L = V - lambda . Phi - tau . (x - x_held) on the admissible directions N, by central
+    differences of its gradient (multipliers from the least-squares balance at q); also the
+    reduced generalised force N^T Q (f,)."""
+    loads = evaluate_loads(model, q)
+    _, J = residual_and_jacobian(model, q)
+    D = joint_variable_rows(model, q, names)[1] if names else np.zeros((0, model.nv))
+    A = np.hstack([J.T, D.T])
+    x = np.linalg.lstsq(A, -loads.Q, rcond=None)[0] if A.shape[1] else np.zeros(0)
+    lam, tau = x[:J.shape[0]], x[J.shape[0]:]
+    f = N.shape[1]
+    HN = np.zeros((model.nv, f))
+    for j in range(f):
+        gp = _lagrangian_gradient(model, model.integrate(q, h * N[:, j]), lam, tau, names)
+        gm = _lagrangian_gradient(model, model.integrate(q, -h * N[:, j]), lam, tau, names)
+        HN[:, j] = (gp - gm) / (2.0 * h)
+    K = N.T @ HN
+    return 0.5 * (K + K.T), N.T @ loads.Q
+
+
+def _verdict(eigs: FloatArray, tol: float) -> str:
+    if eigs.size == 0:
+        return "rigid"
+    scale = max(1e-300, float(np.max(np.abs(eigs))))
+    if np.min(eigs) < -tol * scale:
+        return "unstable"
+    if np.min(eigs) <= tol * scale:
+        return "neutral"
+    return "stable"
+
+
+def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str, Any] | None = None,
+                options: EquilibriumOptions | None = None) -> EquilibriumResult:
+    """Equilibrium position of the spring-restrained linkage (springs, ligaments, gravity and
+    applied loads; dampers ignored), the ``inputs`` joints held at the given values [rad | m].
+
+    Newton on the free coordinates with the reduced stiffness (finite differences of the
+    Lagrangian gradient), each step projected back onto the closure manifold; a trust region
+    (radius halved on rejection) and acceptance by decrease of the total potential energy when
+    every load is conservative, else of the reduced force. Raises nothing on non-convergence:
+    the status says so (MAX_ITER, DIVERGED), with the residual.
+    """
+    opts = options or EquilibriumOptions()
+    names, targets = normalise_inputs(model, inputs)
+    held = dict(inputs or {})
+    start = close_loops(model, q0, held, opts.closure)
+    if not start.converged:
+        return EquilibriumResult(start.q, start.status, 0, np.inf, np.zeros((0, 0)), np.zeros((model.nv, 0)),
+                                 np.zeros(0), "unknown", np.nan, (), f"initial closure failed: {start.message}", model)
+    q = start.q
+    col_s = column_scale(model)
+    radius = opts.trust_radius
+    it = 0
+    status = SolverStatus.MAX_ITER
+    msg = ""
+    loads = evaluate_loads(model, q)
+    force_scale = max(1.0, float(np.max(np.abs(loads.Q))))
+    while True:
+        N, _, _ = _free_basis(model, q, names)
+        if N.shape[1] == 0:
+            status, msg = SolverStatus.CONVERGED, "no free coordinate: the linkage is held rigid"
+            K, g = np.zeros((0, 0)), np.zeros(0)
+            break
+        K, g = reduced_stiffness(model, q, names, N, opts.fd_step)
+        gnorm = float(np.max(np.abs(g)))
+        if gnorm <= opts.force_tol * force_scale:
+            status, msg = SolverStatus.CONVERGED, "converged"
+            break
+        if it >= opts.max_iter:
+            status, msg = SolverStatus.MAX_ITER, f"no equilibrium within {it} iterations; reduced force {gnorm:.3e}"
+            break
+        it += 1
+        w, U = np.linalg.eigh(K)
+        # Newton on a positive-definite modification of K (eigenvalues mirrored / floored)
+        wmod = np.maximum(np.abs(w), 1e-8 * max(1.0, float(np.max(np.abs(w)))))
+        y = U @ ((U.T @ g) / wmod)
+        accepted = False
+        for _ in range(30):
+            step_len = float(np.linalg.norm(N @ y / col_s))
+            y_try = y * min(1.0, radius / step_len) if step_len > 0 else y
+            trial = close_loops(model, model.integrate(q, N @ y_try), held, opts.closure)
+            if trial.converged:
+                lt = evaluate_loads(model, trial.q)
+                if loads.conservative:
+                    better = lt.potential <= loads.potential + 1e-12 * max(1.0, abs(loads.potential))
+                else:
+                    Nt, _, _ = _free_basis(model, trial.q, names)
+                    better = float(np.max(np.abs(Nt.T @ lt.Q))) < gnorm
+                if better:
+                    q, loads = trial.q, lt
+                    accepted = True
+                    if step_len <= radius:
+                        radius = min(2.0 * radius, 10.0 * opts.trust_radius)
+                    break
+            radius *= 0.5
+            if radius < 1e-14:
+                break
+        if not accepted:
+            status = SolverStatus.DIVERGED
+            msg = f"no step reduces the {'potential' if loads.conservative else 'reduced force'} (residual {gnorm:.3e})"
+            break
+    eigs = np.linalg.eigvalsh(K) if K.size else np.zeros(0)
+    residual = float(np.max(np.abs(g))) if g.size else 0.0
+    return EquilibriumResult(q, status, it, residual, K, N, eigs, _verdict(eigs, opts.stability_tol),
+                             loads.potential, tuple(loads.elements), msg, model)
+
+
+__all__ = ["EquilibriumOptions", "EquilibriumResult", "equilibrium", "reduced_stiffness"]

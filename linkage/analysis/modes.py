@@ -1,0 +1,140 @@
+"""Natural frequencies and modes: linearisation about an equilibrium on the closure manifold
+(reduced mass N^T M N, stiffness from the Lagrangian Hessian, damping N^T C N), IMP's PRINT
+FREQUENCY with the inputs held."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from ..compiled import Model
+from ..exceptions import ModelError
+from ..loads import evaluate_loads
+from ..results import SolverStatus, freeze_arrays
+from .equilibrium import _free_basis, reduced_stiffness
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class ModesResult:
+    """Oscillatory modes, ascending: frequencies_hz (undamped natural frequency of each mode),
+    damping_ratios, mode_shapes (n_modes, nv) in tangent coordinates (unit-free max-norm 1);
+    overdamped or unstable motions (real eigenvalues) are listed as time_constants_s
+    (1/|s|, with ``unstable_time_constants_s`` for growing ones). reduced_mass /
+    reduced_stiffness / reduced_damping (f, f) in the free coordinates ``free_basis`` (nv, f)."""
+
+    frequencies_hz: FloatArray
+    damping_ratios: FloatArray
+    mode_shapes: FloatArray
+    time_constants_s: FloatArray
+    unstable_time_constants_s: FloatArray
+    reduced_mass: FloatArray
+    reduced_stiffness: FloatArray
+    reduced_damping: FloatArray
+    free_basis: FloatArray
+    status: SolverStatus
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self, "frequencies_hz", "damping_ratios", "mode_shapes", "time_constants_s",
+                      "unstable_time_constants_s", "reduced_mass", "reduced_stiffness", "reduced_damping",
+                      "free_basis")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"status": self.status.value, "frequencies_hz": self.frequencies_hz.tolist(),
+                "damping_ratios": self.damping_ratios.tolist(), "mode_shapes": self.mode_shapes.tolist(),
+                "time_constants_s": self.time_constants_s.tolist(),
+                "unstable_time_constants_s": self.unstable_time_constants_s.tolist(), "message": self.message}
+
+
+def _reduced_damping(model: Model, q: FloatArray, N: FloatArray, h: float = 1e-3) -> FloatArray:
+    """C_r = -N^T dQ/dv N by central differences in v (exact for linear dampers)."""
+    f = N.shape[1]
+    C = np.zeros((model.nv, f))
+    for j in range(f):
+        Qp = evaluate_loads(model, q, h * N[:, j]).Q
+        Qm = evaluate_loads(model, q, -h * N[:, j]).Q
+        C[:, j] = -(Qp - Qm) / (2.0 * h)
+    Cr = N.T @ C
+    return 0.5 * (Cr + Cr.T)
+
+
+def natural_frequencies(model: Model, q: FloatArray, inputs: Sequence[str] = (), *, damping: bool = True,
+                        fd_step: float = 1e-6) -> ModesResult:
+    """Small oscillations about the equilibrium ``q`` (nq,) with the ``inputs`` joints held.
+
+    Solves det(K_r + s C_r + s^2 M_r) = 0 (state-space form). Freedoms that carry no mass
+    (massless links) give infinite eigenvalues and are eliminated (reported in ``message``).
+
+    Raises
+    ------
+    ModelError
+        If no free coordinate carries mass (nothing can oscillate).
+    """
+    q = model.check_configuration(q)
+    names = list(inputs)
+    for n in names:
+        model.record(n)
+    N, _, _ = _free_basis(model, q, names)
+    f = N.shape[1]
+    empty = np.zeros(0)
+    if f == 0:
+        return ModesResult(empty, empty, np.zeros((0, model.nv)), empty, empty, np.zeros((0, 0)), np.zeros((0, 0)),
+                           np.zeros((0, 0)), N, SolverStatus.CONVERGED, "no free coordinate")
+    M = model.tree.mass_matrix(q)
+    M = np.triu(M) + np.triu(M, 1).T
+    Mr = N.T @ M @ N
+    Kr, _ = reduced_stiffness(model, q, names, N, fd_step)
+    Cr = _reduced_damping(model, q, N) if damping else np.zeros((f, f))
+    # eliminate massless directions (static condensation on the mass-null space)
+    w, U = np.linalg.eigh(Mr)
+    massive = w > 1e-10 * max(1.0, float(np.max(np.abs(w))))
+    msg = ""
+    if not np.all(massive):
+        if not np.any(massive):
+            raise ModelError(f"natural_frequencies: no free coordinate of {model.name!r} carries mass")
+        T = U[:, massive]
+        S = U[:, ~massive]
+        Kss = S.T @ Kr @ S
+        Kms = T.T @ Kr @ S
+        Kc = T.T @ Kr @ T - Kms @ np.linalg.solve(Kss, Kms.T)
+        Mr_c, Cr_c = T.T @ Mr @ T, T.T @ Cr @ T
+        back = T - S @ np.linalg.solve(Kss, Kms.T)
+        msg = f"{int(np.sum(~massive))} massless free direction(s) condensed out"
+    else:
+        Kc, Mr_c, Cr_c, back = Kr, Mr, Cr, np.eye(f)
+    n = Kc.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(Mr_c, Kc), -np.linalg.solve(Mr_c, Cr_c)]])
+    s, V = scipy.linalg.eig(A)
+    freqs, zetas, shapes, taus, utaus = [], [], [], [], []
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(s))))
+    for k in range(len(s)):
+        sk = s[k]
+        if abs(sk.imag) > tol:
+            if sk.imag < 0:
+                continue
+            wn = abs(sk)
+            freqs.append(wn / (2 * np.pi))
+            zetas.append(-sk.real / wn)
+            y = back @ V[:n, k]
+            shape = N @ y
+            shape = np.real(shape * np.exp(-1j * np.angle(shape[np.argmax(np.abs(shape))])))
+            shapes.append(shape / np.max(np.abs(shape)))
+        elif sk.real < -tol:
+            taus.append(1.0 / abs(sk.real))
+        elif sk.real > tol:
+            utaus.append(1.0 / sk.real)
+    order = np.argsort(freqs)
+    status = SolverStatus.CONVERGED
+    if utaus:
+        msg = (msg + "; " if msg else "") + "unstable equilibrium: growing motions present"
+    return ModesResult(np.array(freqs)[order], np.array(zetas)[order],
+                       np.array(shapes).reshape(len(freqs), model.nv)[order], np.array(sorted(taus)),
+                       np.array(sorted(utaus)), Mr, Kr, Cr, N, status, msg)
+
+
+__all__ = ["ModesResult", "natural_frequencies"]
