@@ -11,6 +11,14 @@ compile = compile_linkage  # noqa: A001  (``linkage.compile(description)``)
 from .analysis import (AccelerationResult, ClosureOptions, ClosureResult, MobilityOptions,
                        MobilityResult, SweepResult, TopologyResult, VelocityResult, acceleration,
                        close_loops, grubler_kutzbach, mobility, sweep, topology, velocity)
-from .analysis import ExternalWrench, InverseDynamicsResult, inverse_dynamics
+from .analysis import ExternalWrench, InverseDynamicsResult, inverse_dynamics, mass_matrix
 from .constraints import joint_variable_rows
 from .constraints import body_poses, point_positions
+from .analysis import (EquilibriumOptions, EquilibriumResult, JointReaction, ModesResult,
+                       StaticForcesResult, TensionOnlyResult, equilibrium, link_tension,
+                       natural_frequencies, static_forces, tension_only_static_forces)
+from .forces import (BlankevoortLaw, BodyTorque, CrowninshieldLaw, JointDamper, JointForce,
+                     JointSpring, Ligament, LinearSpringLaw, ParabolicLinearLaw, PointDamper,
+                     PointForce, PointSpring, QuadraticLaw)
+from .loads import evaluate_loads
+from .compiled import configuration_from_body_poses

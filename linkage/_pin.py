@@ -141,7 +141,7 @@ class PinTree:
             M = d.oMf[f]
             p[k] = M.translation
             R[k] = M.rotation
-            J[k] = pin.getFrameJacobian(m, d, f, lwa)
+            J[k] = np.asarray(pin.getFrameJacobian(m, d, f, lwa)).reshape(6, m.nv)  # (6,) when nv = 1
         return p, R, J
 
     def frame_motion(self, q: FloatArray, v: FloatArray, frames: Sequence[int]
@@ -184,7 +184,8 @@ class PinTree:
 
     def mass_matrix(self, q: FloatArray) -> FloatArray:
         """Joint-space mass matrix (nv, nv) [kg | kg m | kg m^2]."""
-        return np.array(pin.crba(self.model, self.data, q))
+        M = np.array(pin.crba(self.model, self.data, q)).reshape(self.nv, self.nv)
+        return np.triu(M) + np.triu(M, 1).T
 
     def joint_placements(self, q: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         """World rotation (3, 3) and translation (3,) of every pin joint frame (0: universe)."""

@@ -1,8 +1,24 @@
-"""Subcommands of ``linkage`` for the ``arthrolab`` command: mobility, position, run.
+"""Subcommands of ``linkage`` for the ``arthrolab`` command: mobility, position, run, statics,
+equilibrium, modes.
 
 Units at this edge: angles on the command line and in the output are in degrees; translations
 in deck length units (``--length-unit`` metres per deck unit, default 1: the deck is in metres);
-angular rates rad/s (IMP's convention).
+forces in deck force units (``--force-unit`` newtons per deck unit, default 1), moments in deck
+force x length; angular rates rad/s (IMP's convention). Residuals of force analyses are SI
+(N | N m), as the analyses report them.
+
+JSON documents (``--json``; exactly one on stdout):
+
+* ``statics``: ``status``, ``message``, ``residual``, ``redundant_constraints``, ``reactions``
+  (joint -> {force: [u, v, w], moment: [u, v, w]}, link 1 on link 2 along link 2's element axes,
+  null for an indeterminate component), ``input_forces`` (joint -> list, one per variable),
+  ``elements`` (name -> {kind, force, length, slack}), ``joints`` (the closed position),
+  ``inputs`` (the joints held by unknown driving forces).
+* ``equilibrium``: ``status``, ``iterations``, ``stability``, ``residual``, ``joints``,
+  ``elements``, ``message``.
+* ``modes``: ``status``, ``frequencies_hz`` (ascending), ``frequencies_rad_s``,
+  ``damping_ratios``, ``mode_shapes`` (rows = modes, tangent coordinates),
+  ``time_constants_s``, ``message``, ``position`` ("start" or "equilibrium"), ``joints``.
 """
 from __future__ import annotations
 
@@ -25,7 +41,7 @@ def _emit(document: Any) -> None:
 
 def _load(args: argparse.Namespace) -> tuple[Any, Model]:
     from .io.imp import read_deck
-    deck = read_deck(args.deck, length_unit_m=args.length_unit)
+    deck = read_deck(args.deck, length_unit_m=args.length_unit, force_unit_N=args.force_unit)
     return deck, compile_linkage(deck.linkage)
 
 
@@ -130,7 +146,7 @@ def cmd_position(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .io.imp import read_deck, run_deck
-    deck = read_deck(args.deck, length_unit_m=args.length_unit)
+    deck = read_deck(args.deck, length_unit_m=args.length_unit, force_unit_N=args.force_unit)
 
     def progress(k: int, n: int) -> None:
         print(f"\r[{'#' * int(30 * k / max(n, 1)):<30s}] {k}/{n} positions", end="", file=sys.stderr)
@@ -146,10 +162,97 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if doc.get("status", "converged") == "converged" else 1
 
 
+def _held_start(deck: Any, model: Model, items: list[str], unit: float) -> dict[str, np.ndarray]:
+    """The deck's inputs at their start values, then the ``--set`` values (deck units)."""
+    from .io.imp import start_inputs
+    held = start_inputs(deck)
+    held.update(_parse_set(model, items, unit))
+    return held
+
+
+def cmd_statics(args: argparse.Namespace) -> int:
+    from .analysis.statics import static_forces
+    from .io.imp import statics_document
+    deck, model = _load(args)
+    held = _held_start(deck, model, args.set, args.length_unit)
+    closed = close_loops(model, inputs=held).raise_if_failed()
+    inputs = list(held)
+    res = static_forces(model, closed.q, inputs)
+    doc = statics_document(deck, model, res)
+    doc["inputs"] = inputs
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"static forces: {res.status.value}, residual {res.residual:.2e}; {res.message}")
+        for n, vals in doc["input_forces"].items():
+            print(f"  input {n:10s} " + " ".join(_fmt(v) for v in vals))
+        for n, r in doc["reactions"].items():
+            print(f"  {n:10s} force " + " ".join(_fmt(v) for v in r["force"])
+                  + "  moment " + " ".join(_fmt(v) for v in r["moment"]))
+        for n, e in doc["elements"].items():
+            force = e["force"] if isinstance(e["force"], list) else [e["force"]]
+            print(f"  {n:14s} {e['kind']:12s} " + " ".join(_fmt(v) for v in force))
+    return 0 if res.converged else 1
+
+
+def _fmt(v: float | None) -> str:
+    return "        ????" if v is None else f"{v:12.5g}"
+
+
+def cmd_equilibrium(args: argparse.Namespace) -> int:
+    from .analysis.equilibrium import equilibrium
+    from .io.imp import equilibrium_document
+    deck, model = _load(args)
+    held = _held_start(deck, model, args.set, args.length_unit)
+    design = close_loops(model).raise_if_failed()
+    res = equilibrium(model, design.q, held)
+    doc = equilibrium_document(deck, model, res)
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"equilibrium {res.status.value} in {res.iterations} iterations, residual "
+              f"{res.residual:.2e}, {res.stability}; {res.message}")
+        for name, vals in doc["joints"].items():
+            print(f"  {name:12s} " + " ".join(f"{v:12.5f}" for v in vals))
+    return 0 if res.converged else 1
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    from .analysis.equilibrium import equilibrium
+    from .analysis.modes import natural_frequencies
+    from .io.imp import modes_document
+    deck, model = _load(args)
+    held = _held_start(deck, model, args.set, args.length_unit)
+    closed = close_loops(model, inputs=held).raise_if_failed()
+    q, where = closed.q, "start"
+    if deck.mode == "static" or args.at_equilibrium:
+        eq = equilibrium(model, closed.q, held).raise_if_failed()
+        q, where = eq.q, "equilibrium"
+    res = natural_frequencies(model, q, list(held))
+    doc = modes_document(res)
+    doc["position"] = where
+    doc["joints"] = _joints_document(model, {n: v for n, v in _joint_values(model, q).items()},
+                                     args.length_unit)
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"modes at the {where} position: {res.status.value}; {res.message}")
+        for f, z in zip(doc["frequencies_hz"], doc["damping_ratios"]):
+            print(f"  {f:12.6g} Hz  ({2 * np.pi * f:12.6g} rad/s)  damping ratio {z:.4g}")
+    return 0 if res.status.value == "converged" else 1
+
+
+def _joint_values(model: Model, q: np.ndarray) -> dict[str, np.ndarray]:
+    from .constraints import joint_values
+    return joint_values(model, q)
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("deck", help="IMP-style input deck (.imp)")
     p.add_argument("--length-unit", type=float, default=1.0, metavar="M",
                    help="metres per deck length unit (default 1: the deck is in metres; 0.0254 for inches)")
+    p.add_argument("--force-unit", type=float, default=1.0, metavar="N",
+                   help="newtons per deck force unit (default 1; 4.44822 for lbf)")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
 
 
@@ -167,3 +270,21 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p = sub.add_parser("run", help="do what the deck's own statements ask (EXECUTE, PRINT, LIST)")
     _common(p)
     p.set_defaults(func=cmd_run)
+    set_help = ("hold a joint (degrees / deck length units; several values comma-separated); the "
+                "deck's DATA POSITION joints are held at their start values")
+    p = sub.add_parser("statics", help="static joint reactions, input and element forces at the "
+                       "start position of a deck")
+    _common(p)
+    p.add_argument("--set", action="append", default=[], metavar="JOINT=VALUE", help=set_help)
+    p.set_defaults(func=cmd_statics)
+    p = sub.add_parser("equilibrium", help="static equilibrium of a deck's springs, ligaments, "
+                       "loads and weights (inputs held)")
+    _common(p)
+    p.add_argument("--set", action="append", default=[], metavar="JOINT=VALUE", help=set_help)
+    p.set_defaults(func=cmd_equilibrium)
+    p = sub.add_parser("modes", help="natural frequencies and damping ratios (inputs held)")
+    _common(p)
+    p.add_argument("--set", action="append", default=[], metavar="JOINT=VALUE", help=set_help)
+    p.add_argument("--at-equilibrium", action="store_true",
+                   help="find the equilibrium first (default when the deck says FIND EQUILIB)")
+    p.set_defaults(func=cmd_modes)

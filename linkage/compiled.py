@@ -186,7 +186,18 @@ def _spanning_tree(linkage: Linkage) -> tuple[list[tuple[Joint, str, str, bool]]
             edges.append((j, body, other, j.body1 != body))
             queue.append(other)
     cuts = [j for j in linkage.joints if j.name not in used]
-    return edges, cuts, parent
+    # Pinocchio's CRBA / ABA assume every sub-tree occupies a contiguous range of velocity
+    # indices, i.e. joints added depth first: keep the breadth-first tree, add it depth first.
+    children: dict[str, list[tuple[Joint, str, str, bool]]] = {}
+    for e in edges:
+        children.setdefault(e[1], []).append(e)
+    ordered: list[tuple[Joint, str, str, bool]] = []
+    stack = list(reversed(children.get(ground, [])))
+    while stack:
+        e = stack.pop()
+        ordered.append(e)
+        stack.extend(reversed(children.get(e[2], [])))
+    return ordered, cuts, parent
 
 
 def _tree_path(parent: dict[str, tuple[str, str] | None], body: str) -> list[tuple[str, str]]:

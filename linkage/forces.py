@@ -307,13 +307,13 @@ class PointForce:
     along: tuple[str, str] | None = None
 
     def validate(self, bodies: Mapping[str, Any], points: Mapping[str, Any]) -> None:
-        _check_points(self.name, points, self.point, *(self.along or ()))
+        _check_points(self.name, points, self.point, *(self.along or ()), distinct=False)
         if (self.direction is None) == (self.along is None):
             raise ModelError(f"force {self.name!r}: give exactly one of direction or along")
         if self.direction is not None and np.linalg.norm(self.direction) == 0:
             raise ModelError(f"force {self.name!r}: zero direction")
         if self.along is not None and self.along[0] == self.along[1]:
-            raise ModelError(f"force {self.name!r}: the two points of its line coincide")
+            raise ModelError(f"force {self.name!r}: the two points of its line of action are the same point")
         owner = points[self.point].body
         if bodies[owner].is_ground:
             raise ModelError(f"force {self.name!r}: applied to point {self.point!r} on ground; a load on "
@@ -341,11 +341,11 @@ class BodyTorque:
         _check_points(self.name, points, *(self.along or ()))
 
 
-def _check_points(element: str, points: Mapping[str, Any], *names: str) -> None:
+def _check_points(element: str, points: Mapping[str, Any], *names: str, distinct: bool = True) -> None:
     for n in names:
         if n not in points:
             raise ModelError(f"element {element!r}: unknown point {n!r}; known: {sorted(points)}")
-    if len(names) >= 2 and names[0] == names[1]:
+    if distinct and len(names) >= 2 and names[0] == names[1]:
         raise ModelError(f"element {element!r}: both ends on the same point {names[0]!r}")
 
 

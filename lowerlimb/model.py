@@ -233,8 +233,8 @@ class KneeKinematics:
 
 
 def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None, *,
-                    tibial_contact_extension_m: float = TIBIAL_CONTACT_FULL_EXTENSION_M
-                    ) -> KneeKinematics:
+                    tibial_contact_extension_m: float = TIBIAL_CONTACT_FULL_EXTENSION_M,
+                    rolling_fraction: float = 1.0) -> KneeKinematics:
     """Contact path of the knee (seed 004 eqs 6-11) on a flexion grid of -5..65 deg.
 
     Femoral profile (eq 7) in the femoral knee frame: ``(x, -f(x))`` (f is measured distally);
@@ -251,6 +251,9 @@ def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None,
         Default :func:`lowerlimb.tables.load_joint_surfaces`.
     tibial_contact_extension_m : float [m]
         u_c at full extension.
+    rolling_fraction : float [-]
+        Arc length on the tibia per arc length on the femur (1: pure rolling, 0: the tibial
+        contact stays put and the femur slides).
 
     Returns
     -------
@@ -292,9 +295,11 @@ def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None,
         s_f = _cumulative_arc(fd, xs, x0)                    # arc from x0, positive posteriorly
         ug = np.linspace(u0 + 0.1, u0 - 0.1, 20001)
         s_t = _cumulative_arc(gd, ug, u0)
-        if s_f.max() > s_t.max() or s_f.min() < s_t.min():
+        if rolling_fraction * s_f.max() > s_t.max() or rolling_fraction * s_f.min() < s_t.min():
             raise ModelError("knee contact: the rolling path leaves the tibial profile")
-        us = np.interp(s_f, s_t, ug)
+        if not 0.0 <= rolling_fraction <= 1.0:
+            raise ModelError(f"rolling_fraction must lie in [0, 1], got {rolling_fraction}")
+        us = np.interp(rolling_fraction * s_f, s_t, ug)
         thetas = np.arctan(np.polynomial.polynomial.polyval(us, gd)) \
             - np.arctan(-np.polynomial.polynomial.polyval(xs, fd))
         if np.any(np.diff(thetas) <= 0.0):
@@ -375,7 +380,7 @@ def grood_suntay_angles(R_GF: ArrayLike, R_GT: ArrayLike) -> FloatArray:
     e3 = T[:, 1]
     e2 = np.cross(e3, e1)
     e2 /= np.linalg.norm(e2)
-    flexion = -math.atan2(float(np.dot(np.cross(F[:, 1], e2), e1)), float(np.dot(F[:, 1], e2)))
+    flexion = math.atan2(-float(np.dot(e2, F[:, 1])), float(np.dot(e2, F[:, 0])))
     adduction = math.asin(float(np.clip(np.dot(e1, e3), -1.0, 1.0)))   # right knee: +z lateral
     rotation = math.atan2(float(np.dot(np.cross(e2, T[:, 0]), e3)), float(np.dot(T[:, 0], e2)))
     return np.array([flexion, adduction, -rotation])

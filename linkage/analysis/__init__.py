@@ -7,6 +7,14 @@ from .velocity import AccelerationResult, VelocityResult, acceleration, velocity
 __all__ = ["MobilityOptions", "MobilityResult", "TopologyResult", "grubler_kutzbach", "mobility",
            "topology", "ClosureOptions", "ClosureResult", "SweepResult", "close_loops", "sweep",
            "AccelerationResult", "VelocityResult", "acceleration", "velocity"]
-from .dynamics import ExternalWrench, InverseDynamicsResult, inverse_dynamics  # noqa: E402
+from .dynamics import ExternalWrench, InverseDynamicsResult, inverse_dynamics, mass_matrix  # noqa: E402
 
-__all__ += ["ExternalWrench", "InverseDynamicsResult", "inverse_dynamics"]
+__all__ += ["ExternalWrench", "InverseDynamicsResult", "inverse_dynamics", "mass_matrix"]
+from .equilibrium import EquilibriumOptions, EquilibriumResult, equilibrium, reduced_stiffness  # noqa: E402
+from .modes import ModesResult, natural_frequencies  # noqa: E402
+from .statics import (JointReaction, StaticForcesResult, TensionOnlyResult, TensionOnlyStep,  # noqa: E402
+                      link_tension, static_forces, tension_only_static_forces)
+
+__all__ += ["EquilibriumOptions", "EquilibriumResult", "equilibrium", "reduced_stiffness", "ModesResult",
+            "natural_frequencies", "JointReaction", "StaticForcesResult", "TensionOnlyResult",
+            "TensionOnlyStep", "link_tension", "static_forces", "tension_only_static_forces"]

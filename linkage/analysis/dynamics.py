@@ -115,3 +115,11 @@ def inverse_dynamics(model: Model, q: ArrayLike, v: ArrayLike, a: ArrayLike,
 
 
 __all__ = ["ExternalWrench", "InverseDynamicsResult", "inverse_dynamics"]
+
+
+def mass_matrix(model: Model, q: ArrayLike) -> FloatArray:
+    """Joint-space mass matrix M(q) (nv, nv) of the spanning tree [kg | kg m | kg m^2]."""
+    return model.tree.mass_matrix(model.check_configuration(q))
+
+
+__all__ += ["mass_matrix"]

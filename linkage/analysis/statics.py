@@ -319,3 +319,104 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
 
 
 __all__ = ["JointReaction", "StaticForcesResult", "static_forces", "constraint_row_wrenches"]
+
+
+@dataclass(frozen=True, slots=True)
+class TensionOnlyStep:
+    """One round of the tension-only procedure: the links present, their axial tensions [N]
+    (positive in tension; None if indeterminate), the rank-based mobility of the linkage of this
+    round, and the links removed after it (those found in compression)."""
+
+    links: tuple[str, ...]
+    tensions: Mapping[str, float | None]
+    mobility: int
+    status: SolverStatus
+    removed: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class TensionOnlyResult:
+    """Seed 003's procedure: steps in order, the final static analysis, its model and the links
+    removed overall. status CONVERGED when every remaining link is in tension."""
+
+    steps: tuple[TensionOnlyStep, ...]
+    final: StaticForcesResult
+    model: Model
+    removed: tuple[str, ...]
+    status: SolverStatus
+    iterations: int
+    message: str = ""
+
+
+def link_tension(model: Model, result: StaticForcesResult, body: str) -> float | None:
+    """Axial tension [N] of a two-joint link ``body`` (e.g. a rigid ligament link, sphere +
+    universal) from the reactions of ``result``: T = -F_A . e_AB, F_A the force on the link at
+    its joint A, e_AB the unit vector from joint A to joint B. None if F_A is indeterminate."""
+    joints = [r for r in model.records if body in (r.joint.body1, r.joint.body2)]
+    if len(joints) != 2:
+        raise ModelError(f"link {body!r} has {len(joints)} joints; a tension-only link has exactly two")
+    rA, rB = joints
+    p, R = model.tree.frame_poses(result.q, [rA.frame1, rA.frame2, rB.frame1, rB.frame2])
+    reac = result.reactions[rA.name]
+    pA = p[1] if rA.joint.body2 == body else p[0]
+    pB = p[3] if rB.joint.body2 == body else p[2]
+    e = pB - pA
+    n = np.linalg.norm(e)
+    if n < 1e-12:
+        raise ModelError(f"link {body!r}: its two joints coincide; no axis")
+    e_loc = R[1].T @ (e / n)                              # link axis in the J2 axes of joint A
+    if any(c is None and abs(w) > 1e-12 for c, w in zip(reac.force, e_loc)):
+        return None                                       # an indeterminate component acts along the axis
+    F_loc = np.array([0.0 if c is None else c for c in reac.force])   # link 1 on link 2, J2 axes
+    sign = 1.0 if rA.joint.body2 == body else -1.0        # force on the link at A
+    return float(-sign * F_loc @ e_loc)
+
+
+def tension_only_static_forces(linkage: Linkage, q: FloatArray, links: Sequence[str],
+                               inputs: Sequence[str] = (), *, tol_N: float = 1e-9,
+                               max_rounds: int | None = None) -> TensionOnlyResult:
+    """Seed 003, chapter II: "consider all ligaments as tension-compression elements and solve
+    for ligament forces. Remove any ligaments found to be in compression and repeat the analysis
+    until the resulting system contains only ligaments in tension."
+
+    ``links`` are the tension-only link bodies of ``linkage``; ``q`` a closed configuration of
+    ``linkage.compile()``. Each round carries the configuration over to the reduced linkage
+    (same body poses). The mobility of each round is reported (it grows as links go slack; an
+    unbalanced round reports status INFEASIBLE: the remaining structure cannot hold the loads).
+    """
+    from .mobility import mobility as _mobility
+    model = compile_linkage(linkage)
+    q = model.check_configuration(q)
+    present = list(links)
+    for b in present:
+        linkage.body(b)
+    steps: list[TensionOnlyStep] = []
+    removed_all: list[str] = []
+    rounds = 0
+    while True:
+        rounds += 1
+        res = static_forces(model, q, inputs)
+        tensions = {b: link_tension(model, res, b) for b in present}
+        mob = _mobility(model, q).mobility
+        compressed = tuple(b for b, t in tensions.items() if t is not None and t < -tol_N)
+        steps.append(TensionOnlyStep(tuple(present), tensions, mob, res.status, compressed))
+        unknown = [b for b, t in tensions.items() if t is None]
+        if not compressed or res.status is not SolverStatus.CONVERGED or (max_rounds and rounds >= max_rounds):
+            status = res.status
+            msg = "every remaining link is in tension" if not compressed else "stopped"
+            if unknown:
+                msg += f"; tension of {unknown} is statically indeterminate"
+            if res.status is not SolverStatus.CONVERGED:
+                msg = res.message
+            return TensionOnlyResult(tuple(steps), res, model, tuple(removed_all), status, rounds, msg)
+        poses = body_poses(model, q)
+        bld = LinkageBuilder.from_linkage(model.linkage)
+        for b in compressed:
+            bld.remove_body(b)
+            present.remove(b)
+            removed_all.append(b)
+        model = compile_linkage(bld.build())
+        q = configuration_from_body_poses(model, poses)
+
+
+__all__ += ["TensionOnlyStep", "TensionOnlyResult", "link_tension", "tension_only_static_forces"]

@@ -34,13 +34,14 @@ global axes (IMP leaves the choice to itself).
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 import re
 import warnings
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,6 +51,9 @@ from ..analysis import (ClosureResult, MobilityOptions, MobilityResult, SweepRes
 from ..compiled import Model, compile_linkage
 from ..constraints import joint_values
 from ..exceptions import DeckError, ModelError
+from ..forces import (BlankevoortLaw, BodyTorque, CrowninshieldLaw, JointDamper, JointForce,
+                      JointSpring, Ligament, ParabolicLinearLaw, PointDamper, PointForce, PointSpring,
+                      QuadraticLaw)
 from ..joints import joint_motion, joint_variables
 from ..model import Joint, JointType, Linkage, LinkageBuilder
 from ..results import SolverStatus, freeze_arrays
@@ -71,7 +75,7 @@ class DeckWarning(UserWarning):
 _KEYWORD_LIST = (
     "ABS ACCEL ALL BASE BEVEL BODY CAM CLEAR CONTACT CYLINDER DAMPER DATA DELETE DENSITY DRAW "
     "DYNAMICS END EQUILIB EXECUTE FIND FLAT FORCE FREQUENCY GEAR GRAVITY GROUND HEADING HOLD IC "
-    "IDENTIFY IMPACT INDETERM INERTIA INPUT LINK LIST MASS MOTION NONE OPEN PAIR PLANE PLOT POINT "
+    "IDENTIFY IMPACT INDETERM INERTIA INPUT LIGAMENT LINK LIST MASS MOTION NONE OPEN PAIR PLANE PLOT POINT "
     "POSITION PRINT PRISM RACK RECALL REMARK RESET RETURN REVOLUTE RIGID SCREW SHAPE SLOT SOLID "
     "SPHERE SPRING STORE SYSTEM TABLE TIME TITLE TORQUE UJOINT UNIT VALUE VELOCITY XPIN XSLIDE "
     "YPIN YSLIDE ZERO ZPIN ZSLIDE").split()
@@ -93,9 +97,17 @@ _JOINT_KEYWORDS: Mapping[str, tuple[JointType, str]] = MappingProxyType({
     "RIGID": (JointType.RIGID, ""),
 })
 _UNSUPPORTED_JOINTS = frozenset({"GEAR", "CAM", "SLOT", "OPEN", "BEVEL", "RACK"})
-_FORCE_KEYWORDS = frozenset({"SPRING", "DAMPER", "FORCE", "TORQUE"})
+_FORCE_KEYWORDS = frozenset({"SPRING", "DAMPER", "FORCE", "TORQUE", "LIGAMENT"})
 _DATA_FORCE_KEYWORDS = frozenset({"SPRING", "DAMPER", "FORCE", "TORQUE", "MASS", "INERTIA",
-                                  "GRAVITY", "TIME", "IC"})
+                                  "GRAVITY", "TIME", "IC", "LIGAMENT"})
+_ELEMENT_KEYWORDS = frozenset({"SPRING", "DAMPER", "FORCE", "TORQUE", "LIGAMENT"})
+#: IMP's default UNIT(MASS): one user mass unit [force s^2 / length] (lbm in an in-lbf-s system).
+DEFAULT_UNIT_MASS = 0.0025901
+#: Radius of gyration [m] given to a DATA MASS without DATA INERTIA (a point mass for IMP; our
+#: builder needs a positive-definite inertia).
+POINT_MASS_GYRATION_M = 1e-6
+#: DATA LIGAMENT laws (matched on their first four letters).
+_LIGAMENT_LAWS = ("QUADRATIC", "WISMANS", "CROWNINSHIELD", "BLANKEVOORT")
 _ZERO_KINDS = frozenset({"DATA", "POSITION", "EQUILIB", "SYSTEM", "INERTIA", "SPRING", "INDETERM",
                          "FORCE", "ZERO"})
 _REQUEST_OBJECTS = frozenset({"VALUE", "POSITION", "VELOCITY", "ACCEL", "FORCE", "HEADING",
@@ -287,6 +299,13 @@ class Deck:
     warnings : tuple of str
         Every warning raised while reading (also issued as :class:`DeckWarning`).
     source : str or None
+    force_unit_N : float
+        Size of one deck force unit [N].
+    mass_unit_kg : float
+        Size of one deck mass unit [kg] (``UNIT(MASS) * force_unit_N / length_unit_m``).
+    mode : str
+        ``"kinematic"`` (default), ``"static"`` (``FIND EQUILIB``) or ``"dynamic"``
+        (``FIND DYNAMICS``, not analysed).
     """
 
     linkage: Linkage
@@ -305,6 +324,9 @@ class Deck:
     statements: tuple[Statement, ...] = ()
     warnings: tuple[str, ...] = ()
     source: str | None = None
+    force_unit_N: float = 1.0
+    mass_unit_kg: float = DEFAULT_UNIT_MASS
+    mode: str = "kinematic"
 
 
 # ---------------------------------------------------------------------- parser state
@@ -339,11 +361,54 @@ class _PointDef:
     position: FloatArray | None = None      # link coordinates [deck length]
 
 
+@dataclass
+class _ElementDef:
+    """``SPRING(p1, p2) = s``, ``DAMPER``, ``LIGAMENT``: names = (p1, p2); ``FORCE(pa / pb, pc)``:
+    (pa, pb, pc); ``TORQUE(link / pb, pc)``: (link, pb, pc)."""
+
+    kind: str
+    name: str
+    names: tuple[str, ...]
+    line: int
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class _DataRecord:
+    """``DATA SPRING / DAMPER / FORCE / TORQUE / LIGAMENT(name) = ...`` as read (deck units)."""
+
+    kind: str
+    name: str
+    items: tuple[str | float, ...]
+    line: int
+    text: str
+
+
+@dataclass
+class _MassDef:
+    """``DATA MASS`` (and ``DATA INERTIA``) of one link, in link coordinates and deck units."""
+
+    link: str
+    mass: float
+    com: FloatArray                      # link coordinates [deck length]
+    line: int
+    inertia: FloatArray | None = None    # about the COM, link axes [deck mass * length^2]
+    inertia_line: int | None = None
+
+
 class _Parser:
     """Holds the model while the statements are read in order (IMP's order rules need it)."""
 
-    def __init__(self, unit: float, source: str | None) -> None:
+    def __init__(self, unit: float, source: str | None, force_unit: float = 1.0) -> None:
         self.unit = unit
+        self.force_unit = force_unit
+        self.unit_mass = DEFAULT_UNIT_MASS
+        self.unit_mass_line: int | None = None
+        self.masses: dict[str, _MassDef] = {}
+        self.gravity: tuple[FloatArray, int] | None = None
+        self.elements: dict[str, _ElementDef] = {}
+        self.element_data: list[_DataRecord] = []
+        self.modes: list[tuple[str, int]] = []
         self.source = source
         self.title = ""
         self.ground: tuple[str, int] | None = None
@@ -490,7 +555,7 @@ class _Parser:
             "GROUND": self._ground, "POINT": self._points, "DATA": self._data, "ZERO": self._zero,
             "PRINT": self._request, "LIST": self._request, "STORE": self._request,
             "PLOT": self._request, "EXECUTE": self._execute, "END": lambda kw, t: False,
-            "UNIT": self._force_record, "FIND": self._force_record,
+            "UNIT": self._unit, "FIND": self._find,
         }
         for k in _JOINT_KEYWORDS:
             h[k] = self._joint_statement
@@ -563,7 +628,36 @@ class _Parser:
         if len(toks) != n:
             form = f"{kw}(a / b, c) = name" if n == 4 else f"{kw}(p1, p2) = name"
             raise self.error(f"{form}: expected {n} names, got {len(toks)} items")
-        self.force_names.add(self.name(toks[-1], kw.lower()))
+        names = [self.name(t, "link" if (kw == "TORQUE" and k == 0) else "point")
+                 for k, t in enumerate(toks[:-1])]
+        name = self.name(toks[-1], kw.lower())
+        old = self.elements.get(name)
+        if old is not None:
+            self.warn(f"{kw} name {name!r} reused: the {old.kind} of line {old.line} is replaced")
+        self.elements[name] = _ElementDef(kw, name, tuple(names), self.stmt.line, self.stmt.text.strip())
+        self.force_names.add(name)
+        return self._force_record(kw, toks)
+
+    def _unit(self, kw: str, toks: list[_Token]) -> bool:
+        if not toks or toks[0].is_number or _keyword(toks[0].text) != "MASS":
+            raise self.error("UNIT(MASS) = factor: only the mass unit can be set")
+        (factor,) = self.numbers(toks[1:], 1, "UNIT(MASS)", pad=False)
+        if not (math.isfinite(factor) and factor > 0.0):
+            raise self.error(f"UNIT(MASS): the factor must be positive, got {factor!r}")
+        if self.masses:
+            first = min(m.line for m in self.masses.values())
+            raise self.error(f"UNIT(MASS) must come before any mass data (DATA MASS on line {first})")
+        self.unit_mass, self.unit_mass_line = factor, self.stmt.line
+        return self._force_record(kw, toks)
+
+    def _find(self, kw: str, toks: list[_Token]) -> bool:
+        mode = _keyword(toks[0].text) if toks and not toks[0].is_number else None
+        if mode not in ("EQUILIB", "DYNAMICS"):
+            raise self.error("FIND takes EQUILIB or DYNAMICS")
+        if self.modes and self.modes[-1][0] != mode:
+            self.warn(f"FIND {mode} after FIND {self.modes[-1][0]} (line {self.modes[-1][1]}) without "
+                      "DELETE: the later mode is used")
+        self.modes.append((str(mode), self.stmt.line))
         return self._force_record(kw, toks)
 
     def _force_record(self, kw: str, toks: list[_Token]) -> bool:
@@ -629,6 +723,23 @@ class _Parser:
             self._data_motion(rest)
         elif sub == "PAIR":
             self._data_pair(rest)
+        elif sub == "MASS":
+            self._data_mass(rest)
+            self._force_record("DATA", toks)
+        elif sub == "INERTIA":
+            self._data_inertia(rest)
+            self._force_record("DATA", toks)
+        elif sub == "GRAVITY":
+            (gx, gy, gz) = self.numbers(rest, 3, "DATA GRAVITY")
+            self.gravity = (np.array([gx, gy, gz]), self.stmt.line)
+            self._force_record("DATA", toks)
+        elif sub in _ELEMENT_KEYWORDS:
+            if not rest or rest[0].is_number:
+                raise self.error(f"DATA {sub}(name) = ...: element or joint name missing")
+            items = tuple(t.value if t.value is not None else t.text for t in rest[1:])
+            self.element_data.append(_DataRecord(str(sub), rest[0].text, items, self.stmt.line,
+                                                 self.stmt.text.strip()))
+            self._force_record("DATA", toks)
         elif sub in _DATA_FORCE_KEYWORDS:
             self._force_record("DATA", toks)
         elif sub in _UNSUPPORTED_JOINTS:
@@ -793,6 +904,50 @@ class _Parser:
         j, vals = self._joint_values(toks, "DATA MOTION", allow_none=True)
         self.raw_motions[j.name] = (tuple(vals), self.stmt.line)
 
+    def _mass_frame(self, toks: list[_Token], what: str) -> tuple[str, Pose]:
+        """(link, element frame in link coordinates [deck length]) of ``DATA MASS/INERTIA(link,
+        joint|LINK)``; the frame's data are those read so far (fixed to the link now)."""
+        if len(toks) < 2 or toks[0].is_number or toks[1].is_number:
+            raise self.error(f"{what}(link, joint|LINK) = ...: names missing")
+        name = toks[0].text
+        if name not in self.links:
+            raise self.error(f"{what} of an unknown link {name!r}; known: {sorted(self.links)}")
+        ref = toks[1].text
+        if _keyword(ref) in ("LINK", "BODY"):
+            return name, Pose.identity()
+        j = self.joint(ref)
+        if name not in (j.link1, j.link2):
+            raise self.error(f"{what}({name}, {ref}): joint {ref!r} does not touch link {name!r}")
+        frame = j.frames[j.side(name)]
+        if frame is None:
+            self.warn(f"{what}({name}, {ref}): the {name!r} side of joint {ref!r} has no frame "
+                      "data yet; its link frame is used")
+            frame = Pose.identity()
+        return name, frame
+
+    def _data_mass(self, toks: list[_Token]) -> None:
+        link, frame = self._mass_frame(toks, "DATA MASS")
+        m, u, v, w = self.numbers(toks[2:], 4, f"DATA MASS({link})")
+        if not (math.isfinite(m) and m >= 0.0):
+            raise self.error(f"DATA MASS({link}): the mass must be non-negative, got {m!r}")
+        if m == 0.0:
+            self.masses.pop(link, None)          # a link with no mass is massless
+            return
+        self.masses[link] = _MassDef(link, m, frame.act(np.array([u, v, w])), self.stmt.line)
+
+    def _data_inertia(self, toks: list[_Token]) -> None:
+        link, frame = self._mass_frame(toks, "DATA INERTIA")
+        if link not in self.masses:
+            raise self.error(f"DATA INERTIA({link}) before DATA MASS({link}): a DATA MASS must "
+                             "come first")
+        Ixx, Iyy, Izz, Ixy, Ixz, Iyz = self.numbers(toks[2:], 6, f"DATA INERTIA({link})")
+        # products of inertia Ixy = integral of x y dm: the tensor's off-diagonals are -Ixy ...
+        I_E = np.array([[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]])
+        R = frame.rotation
+        rec = self.masses[link]
+        rec.inertia = R @ I_E @ R.T                # about the COM, link axes
+        rec.inertia_line = self.stmt.line
+
     def _data_pair(self, toks: list[_Token]) -> None:
         j, vals = self._joint_values(toks, "DATA PAIR")
         self.raw_pairs[j.name] = (tuple(float(v) for v in vals if v is not None), self.stmt.line)
@@ -857,7 +1012,17 @@ def _assemble(p: _Parser, statements: Sequence[Statement], last_line: int) -> De
     b = LinkageBuilder(p.title or "deck")
     for name in p.links:
         X = p.link_pose[name]
-        b.add_body(name, ground=name == ground, pose=Pose(X.rotation, X.translation * unit))
+        pose = Pose(X.rotation, X.translation * unit)
+        mass = p.masses.get(name)
+        if mass is not None and name == ground:
+            p.warn(f"DATA MASS({name}): the fixed link's mass is ignored", line=mass.line)
+            mass = None
+        if mass is None:
+            b.add_body(name, ground=name == ground, pose=pose)
+        else:
+            _add_massive_body(p, b, mass, pose)
+    if p.gravity is not None:
+        b.set_gravity(p.gravity[0] * unit)              # length/s^2 -> m/s^2
     for j in p.joints.values():
         _add_joint(p, b, j, unit)
     for pt in p.points.values():
@@ -868,7 +1033,10 @@ def _assemble(p: _Parser, statements: Sequence[Statement], last_line: int) -> De
         b.add_point(pt.name, pt.link, pos)
     for name in p.raw_inputs:
         b.mark_input(name)
-    b.metadata.update({"source": p.source, "length_unit_m": unit, "format": "IMP deck"})
+    for element in _build_elements(p, ground):
+        b.add_element(element)
+    b.metadata.update({"source": p.source, "length_unit_m": unit, "force_unit_N": p.force_unit,
+                       "mass_unit_kg": _mass_unit_kg(p), "format": "IMP deck"})
     try:
         linkage = b.build()
     except ModelError as e:
@@ -877,6 +1045,231 @@ def _assemble(p: _Parser, statements: Sequence[Statement], last_line: int) -> De
         _check_design_data(p, linkage, joint)
     _check_rates_and_requests(p, linkage)
     return _make_deck(p, linkage, statements)
+
+
+def _mass_unit_kg(p: _Parser) -> float:
+    """One deck mass unit [kg]: UNIT(MASS) force s^2 / length = UNIT(MASS) * F / L kg."""
+    return p.unit_mass * p.force_unit / p.unit
+
+
+def _add_massive_body(p: _Parser, b: LinkageBuilder, mass: _MassDef, pose: Pose) -> None:
+    """Add a body with its DATA MASS / DATA INERTIA converted to SI (see the module docstring)."""
+    m_kg = mass.mass * _mass_unit_kg(p)
+    com_m = mass.com * p.unit
+    if mass.inertia is None:
+        # a point mass (valid IMP: no warning); the model needs a positive-definite inertia
+        inertia = m_kg * POINT_MASS_GYRATION_M ** 2 * np.eye(3)
+        line = mass.line
+    else:
+        # deck inertia unit = deck mass unit * length^2 -> kg m^2
+        inertia = mass.inertia * _mass_unit_kg(p) * p.unit ** 2
+        line = mass.inertia_line or mass.line
+    try:
+        b.add_body(mass.link, mass=m_kg, com=com_m, inertia=inertia, pose=pose)
+    except ModelError as e:
+        raise DeckError(str(e), line=line, source=p.source) from e
+
+
+def _record_numbers(p: _Parser, rec: _DataRecord | _ElementDef, items: Sequence[str | float], n: int,
+                    what: str, *, required: int | None = None) -> list[float]:
+    """``n`` numbers of a DATA record (missing trailing ones: 0 with a warning; fewer than
+    ``required``: an error)."""
+    if len(items) > n:
+        raise _err(p, rec, f"{what}: expected at most {n} numbers, got {len(items)}")
+    out: list[float] = []
+    for x in items:
+        if isinstance(x, str):
+            raise _err(p, rec, f"{what}: expected a number, found {x!r} (VALUE functions are not "
+                       "supported)")
+        out.append(float(x))
+    if required is not None and len(out) < required:
+        raise _err(p, rec, f"{what}: expected {required} numbers, got {len(out)}")
+    if len(out) < n:
+        if required is None:           # IMP: missing trailing numbers are zeros (and it warns)
+            p.warn(f"{what}: {n - len(out)} missing trailing number(s) taken as 0", line=rec.line)
+            out += [0.0] * (n - len(out))
+        else:                          # optional parameters left out: NaN = "use the default"
+            out += [math.nan] * (n - len(out))
+    return out
+
+
+def _err(p: _Parser, rec: _DataRecord | _ElementDef, message: str) -> DeckError:
+    return DeckError(message, line=rec.line, statement=rec.text, source=p.source)
+
+
+def _build_elements(p: _Parser, ground: str) -> list[Any]:
+    """The force elements of the deck in SI (module docstring): two-point and applied-load
+    elements in the order of their statements, then the joint elements in DATA order."""
+    data: dict[str, _DataRecord] = {}
+    joint_data: dict[tuple[str, str], _DataRecord] = {}
+    for rec in p.element_data:
+        el = p.elements.get(rec.name)
+        if el is not None:
+            if el.kind != rec.kind:
+                raise _err(p, rec, f"DATA {rec.kind}({rec.name}): {rec.name!r} is a {el.kind} "
+                           f"(line {el.line})")
+            data[rec.name] = rec
+        elif rec.name in p.joints and rec.kind != "LIGAMENT":
+            joint_data[(rec.kind, rec.name)] = rec
+        else:
+            known = [e.name for e in p.elements.values() if e.kind == rec.kind]
+            where = f"known {rec.kind.lower()}s: {known}" + (
+                f", joints: {list(p.joints)}" if rec.kind != "LIGAMENT" else "")
+            raise _err(p, rec, f"DATA {rec.kind}({rec.name}): unknown {rec.kind.lower()}"
+                       f"{'' if rec.kind == 'LIGAMENT' else ' or joint'} {rec.name!r}; {where}")
+    out: list[Any] = []
+    for el in p.elements.values():
+        rec = data.get(el.name)
+        if rec is None:
+            raise _err(p, el, f"{el.kind} {el.name!r} has no DATA {el.kind}({el.name})")
+        out.append(_point_element(p, el, rec, ground))
+    for (kind, joint), rec in joint_data.items():
+        out.append(_joint_element(p, kind, p.joints[joint], rec))
+    return out
+
+
+def _point_element(p: _Parser, el: _ElementDef, rec: _DataRecord, ground: str) -> Any:
+    F, L = p.force_unit, p.unit
+    points = el.names[1:] if el.kind == "TORQUE" else el.names
+    for name in points:
+        if name not in p.points:
+            raise _err(p, el, f"{el.kind} {el.name!r}: unknown point {name!r}; known: "
+                       f"{list(p.points)}")
+    what = f"DATA {el.kind}({el.name})"
+    try:
+        if el.kind in ("SPRING", "DAMPER", "LIGAMENT") and el.names[0] == el.names[1]:
+            raise _err(p, el, f"{el.kind} {el.name!r}: both ends on the point {el.names[0]!r}")
+        if el.kind == "SPRING":
+            k, L0 = _record_numbers(p, rec, rec.items, 2, what)
+            if k < 0 or L0 < 0:
+                raise _err(p, rec, f"{what}: the rate and the free length must be non-negative, "
+                           f"got {k!r}, {L0!r}")
+            return PointSpring(el.name, el.names[0], el.names[1], stiffness_N_per_m=k * F / L,
+                               free_length_m=L0 * L)
+        if el.kind == "DAMPER":
+            (c,) = _record_numbers(p, rec, rec.items, 1, what, required=1)
+            if c < 0:
+                raise _err(p, rec, f"{what}: the damping must be non-negative, got {c!r}")
+            return PointDamper(el.name, el.names[0], el.names[1], damping_Ns_per_m=c * F / L)
+        if el.kind == "FORCE":
+            pa, pb, pc = el.names
+            if p.points[pa].link == ground:
+                raise _err(p, el, f"FORCE {el.name!r}: a load on the fixed link {ground!r} "
+                           f"(point {pa!r}) does nothing")
+            if pb == pc:
+                raise _err(p, el, f"FORCE {el.name!r}: its line of action {pb}->{pc} is one point")
+            (f,) = _record_numbers(p, rec, rec.items, 1, what, required=1)
+            return PointForce(el.name, pa, f * F, along=(pb, pc))
+        if el.kind == "TORQUE":
+            link, pb, pc = el.names
+            if link not in p.links:
+                raise _err(p, el, f"TORQUE {el.name!r}: unknown link {link!r}; known: "
+                           f"{sorted(p.links)}")
+            if link == ground:
+                raise _err(p, el, f"TORQUE {el.name!r}: a load on the fixed link {ground!r} does "
+                           "nothing")
+            if pb == pc:
+                raise _err(p, el, f"TORQUE {el.name!r}: its axis {pb}->{pc} is one point")
+            (t,) = _record_numbers(p, rec, rec.items, 1, what, required=1)
+            return BodyTorque(el.name, link, t * F * L, along=(pb, pc))
+        return Ligament(el.name, el.names[0], el.names[1], _ligament_law(p, rec))
+    except ModelError as e:
+        if isinstance(e, DeckError):
+            raise
+        raise _err(p, rec, f"{what}: {e}") from e
+
+
+def _ligament_law(p: _Parser, rec: _DataRecord) -> Any:
+    """``DATA LIGAMENT(name) = LAW, parameters`` (extension; module docstring)."""
+    F, L = p.force_unit, p.unit
+    what = f"DATA LIGAMENT({rec.name})"
+    if not rec.items or not isinstance(rec.items[0], str):
+        raise _err(p, rec, f"{what}: the law must come first, one of {list(_LIGAMENT_LAWS)}")
+    law = next((n for n in _LIGAMENT_LAWS if n[:4] == str(rec.items[0]).upper()[:4]), None)
+    if law is None:
+        raise _err(p, rec, f"{what}: unknown law {rec.items[0]!r}; known: {list(_LIGAMENT_LAWS)}")
+    args = rec.items[1:]
+    if law == "QUADRATIC":
+        K, L0 = _record_numbers(p, rec, args, 2, f"{what} QUADRATIC", required=2)
+        return QuadraticLaw(K_N_per_m2=K * F / L ** 2, slack_length=L0 * L)
+    if law == "WISMANS":
+        k, L0, e1 = _record_numbers(p, rec, args, 3, f"{what} WISMANS", required=2)
+        return ParabolicLinearLaw(k_N=k * F, slack_length=L0 * L,
+                                  transition_strain=0.03 if math.isnan(e1) else e1)
+    if law == "CROWNINSHIELD":
+        A, L0 = _record_numbers(p, rec, args, 2, f"{what} CROWNINSHIELD", required=2)
+        return CrowninshieldLaw(area_mm2=A, slack_length=L0 * L)
+    k, L0, et, c = _record_numbers(p, rec, args, 4, f"{what} BLANKEVOORT", required=2)
+    return BlankevoortLaw(k_N=k * F, slack_length=L0 * L,
+                          transition_strain=0.06 if math.isnan(et) else et,
+                          damping_Ns=0.0 if math.isnan(c) else c * F)
+
+
+def _joint_element(p: _Parser, kind: str, j: _JointDef, rec: _DataRecord) -> Any:
+    """``DATA SPRING / DAMPER / FORCE / TORQUE(joint)``: one value (spring: rate, free value)
+    per joint variable, ``NONE`` skipping one; named ``KIND(joint)``."""
+    F, L = p.force_unit, p.unit
+    what = f"DATA {kind}({j.name})"
+    if j.type is JointType.SCREW:
+        raise _err(p, rec, f"{what}: loads on SCREW joint variables are not supported")
+    if j.keyword == "FLAT":
+        raise _err(p, rec, f"{what}: loads on FLAT joint variables are not supported; use PLANE")
+    kinds = j.type.variable_kinds
+    per = 2 if kind == "SPRING" else 1
+    n = per * len(kinds)
+    vals: list[float | None] = []
+    for x in rec.items:
+        if isinstance(x, str):
+            if _keyword(x) != "NONE":
+                raise _err(p, rec, f"{what}: expected a number or NONE, found {x!r} (VALUE "
+                           "functions are not supported)")
+            vals.append(None)
+        else:
+            vals.append(float(x))
+    if len(vals) > n:
+        raise _err(p, rec, f"{what}: the {j.keyword} joint has {len(kinds)} variable(s); expected "
+                   f"at most {n} values, got {len(vals)}")
+    if len(vals) < n:
+        p.warn(f"{what}: {n - len(vals)} missing trailing value(s) taken as 0", line=rec.line)
+        vals += [0.0] * (n - len(vals))
+    # generalised force on an angle: torque [force length] -> N m; on a slide: force -> N
+    gen = [F * L if k == "angle" else F for k in kinds]
+    name = f"{kind}({j.name})"
+    try:
+        if kind == "SPRING":
+            stiff: list[float | None] = []
+            free: list[float] = []
+            for i, k in enumerate(kinds):
+                rate, x0 = vals[2 * i], vals[2 * i + 1]
+                if rate is None:
+                    stiff.append(None)
+                    free.append(0.0)
+                    continue
+                if x0 is None:
+                    raise _err(p, rec, f"{what}: variable {i + 1} has a rate but its free value "
+                               "is NONE")
+                if rate < 0:
+                    raise _err(p, rec, f"{what}: the rate must be non-negative, got {rate!r}")
+                if k == "angle":                     # torque per degree -> per radian
+                    stiff.append(rate * 180.0 / math.pi * F * L)
+                    free.append(math.radians(x0))
+                else:
+                    stiff.append(rate * F / L)
+                    free.append(x0 * L)
+            return JointSpring(name, j.name, tuple(stiff), tuple(free))
+        if kind == "DAMPER":
+            damp: list[float | None] = []
+            for v, k in zip(vals, kinds):
+                if v is not None and v < 0:
+                    raise _err(p, rec, f"{what}: the damping must be non-negative, got {v!r}")
+                # force length s / rad -> N m s/rad; force s / length -> N s/m
+                damp.append(None if v is None else v * (F * L if k == "angle" else F / L))
+            return JointDamper(name, j.name, tuple(damp))
+        return JointForce(name, j.name, tuple(None if v is None else v * g for v, g in zip(vals, gen)))
+    except ModelError as e:
+        if isinstance(e, DeckError):
+            raise
+        raise _err(p, rec, f"{what}: {e}") from e
 
 
 def _check_connected(p: _Parser, ground: str) -> None:
@@ -970,10 +1363,13 @@ def _check_rates_and_requests(p: _Parser, linkage: Linkage) -> None:
 
 def _make_deck(p: _Parser, linkage: Linkage, statements: Sequence[Statement]) -> Deck:
     unit = p.unit
+    mode = {"EQUILIB": "static", "DYNAMICS": "dynamic"}[p.modes[-1][0]] if p.modes else "kinematic"
     inputs: dict[str, tuple[float, float, int]] = {}
     lines: dict[str, int] = {f"link:{n}": ln for n, ln in p.links.items()}
     lines.update({f"joint:{n}": j.line for n, j in p.joints.items()})
     lines.update({f"point:{n}": q.line for n, q in p.points.items()})
+    lines.update({f"element:{n}": e.line for n, e in p.elements.items()})
+    lines.update({f"mass:{n}": m.line for n, m in p.masses.items()})
     for name, (start, inc, n, line) in p.raw_inputs.items():
         j = linkage.joint(name)
         inputs[name] = (_scalar_to_si(j, start, unit), _scalar_to_si(j, inc, unit), n)
@@ -986,7 +1382,8 @@ def _make_deck(p: _Parser, linkage: Linkage, statements: Sequence[Statement]) ->
     return Deck(linkage, p.title, MappingProxyType(inputs), MappingProxyType(rates["VELOCITY"]),
                 MappingProxyType(rates["ACCEL"]), MappingProxyType(motions), MappingProxyType(pairs),
                 MappingProxyType(dict(p.tolerances)), tuple(p.requests), p.executes, tuple(p.force),
-                unit, MappingProxyType(lines), tuple(statements), tuple(p.warnings), p.source)
+                unit, MappingProxyType(lines), tuple(statements), tuple(p.warnings), p.source,
+                p.force_unit, _mass_unit_kg(p), mode)
 
 
 def _motion_to_si(joint: Joint, vals: Sequence[float | None], unit: float) -> tuple[float | None, ...]:
@@ -1002,7 +1399,8 @@ def _motion_to_si(joint: Joint, vals: Sequence[float | None], unit: float) -> tu
 
 
 # ---------------------------------------------------------------------- public reader
-def parse_deck(text: str, *, length_unit_m: float = 1.0, source: str | None = None) -> Deck:
+def parse_deck(text: str, *, length_unit_m: float = 1.0, force_unit_N: float = 1.0,
+               source: str | None = None) -> Deck:
     """Read an IMP deck from its text.
 
     Parameters
@@ -1011,6 +1409,9 @@ def parse_deck(text: str, *, length_unit_m: float = 1.0, source: str | None = No
         The deck.
     length_unit_m : float
         Size of one deck length unit [m] (1.0 for metres, 0.0254 for inches).
+    force_unit_N : float
+        Size of one deck force unit [N] (1.0 for newtons, 4.44822 for lbf). With
+        ``length_unit_m`` and ``UNIT(MASS)`` it also fixes the mass unit (module docstring).
     source : str, optional
         Name used in error messages (e.g. the file name).
 
@@ -1036,7 +1437,10 @@ def parse_deck(text: str, *, length_unit_m: float = 1.0, source: str | None = No
     if not (np.isfinite(length_unit_m) and length_unit_m > 0.0):
         raise DeckError(f"length_unit_m must be a positive number of metres, got {length_unit_m!r}",
                         source=source)
-    p = _Parser(float(length_unit_m), source)
+    if not (np.isfinite(force_unit_N) and force_unit_N > 0.0):
+        raise DeckError(f"force_unit_N must be a positive number of newtons, got {force_unit_N!r}",
+                        source=source)
+    p = _Parser(float(length_unit_m), source, float(force_unit_N))
     statements = split_statements(text)
     read: list[Statement] = []
     for k, st in enumerate(statements):
@@ -1051,7 +1455,7 @@ def parse_deck(text: str, *, length_unit_m: float = 1.0, source: str | None = No
 
 
 def read_deck(path_or_text: "str | os.PathLike[str]", *, length_unit_m: float = 1.0,
-              source: str | None = None) -> Deck:
+              force_unit_N: float = 1.0, source: str | None = None) -> Deck:
     """Read an IMP deck from a file, or from its text.
 
     Parameters
@@ -1061,6 +1465,8 @@ def read_deck(path_or_text: "str | os.PathLike[str]", *, length_unit_m: float = 
         must name an existing file (use :func:`parse_deck` for a one-line deck).
     length_unit_m : float
         Size of one deck length unit [m].
+    force_unit_N : float
+        Size of one deck force unit [N].
     source : str, optional
         Name for messages (default: the file name).
 
@@ -1074,14 +1480,16 @@ def read_deck(path_or_text: "str | os.PathLike[str]", *, length_unit_m: float = 
         As :func:`parse_deck`, or when the file cannot be read.
     """
     if isinstance(path_or_text, str) and "\n" in path_or_text:
-        return parse_deck(path_or_text, length_unit_m=length_unit_m, source=source)
+        return parse_deck(path_or_text, length_unit_m=length_unit_m, force_unit_N=force_unit_N,
+                          source=source)
     path = os.fspath(path_or_text)
     try:
         with open(path, encoding="utf-8", errors="replace") as fh:
             text = fh.read()
     except OSError as e:
         raise DeckError(f"cannot read deck file {path!r}: {e}", source=source) from e
-    return parse_deck(text, length_unit_m=length_unit_m, source=source or path)
+    return parse_deck(text, length_unit_m=length_unit_m, force_unit_N=force_unit_N,
+                      source=source or path)
 
 
 # ---------------------------------------------------------------------- running a deck
@@ -1119,8 +1527,18 @@ class DeckRun:
     rate_status : tuple of str
         Status of the velocity / acceleration solution at each position.
     notes : tuple of str
-        What was not analysed, and why (FORCE requests, VALUE requests, ...).
+        What was not analysed, and why (VALUE requests, FIND DYNAMICS, ...).
     length_unit_m : float
+    forces : tuple of dict
+        ``PRINT/LIST FORCE``: one :func:`statics_document` per analysed position (deck units).
+    equilibrium : dict or None
+        ``FIND EQUILIB``: :func:`equilibrium_document` of the equilibrium found.
+    frequencies : tuple of dict
+        ``PRINT FREQUENCY``: one :func:`modes_document` per analysed position.
+    force_positions : str
+        Where forces and frequencies were analysed: ``"sweep"`` (each kinematic position) or
+        ``"equilibrium"`` (static mode: the equilibrium position).
+    force_unit_N : float
     """
 
     title: str
@@ -1144,6 +1562,11 @@ class DeckRun:
     rate_status: tuple[str, ...]
     notes: tuple[str, ...]
     length_unit_m: float
+    forces: tuple[dict[str, Any], ...] = ()
+    equilibrium: dict[str, Any] | None = None
+    frequencies: tuple[dict[str, Any], ...] = ()
+    force_positions: str = "sweep"
+    force_unit_N: float = 1.0
 
     def __post_init__(self) -> None:
         freeze_arrays(self, "input_values", "iterations", "residual_norm")
@@ -1181,6 +1604,10 @@ class DeckRun:
                 "stopped_at": self.sweep.stopped_at},
             "iterations": self.iterations.tolist(), "residual_norm": self.residual_norm.tolist(),
             "rate_status": list(self.rate_status), "notes": list(self.notes),
+            "force_unit_N": self.force_unit_N, "force_positions": self.force_positions,
+            "forces": copy.deepcopy(list(self.forces)),
+            "equilibrium": copy.deepcopy(self.equilibrium),
+            "frequencies": copy.deepcopy(list(self.frequencies)),
         }
 
 
@@ -1191,6 +1618,9 @@ class _Wanted:
     position: tuple[str, ...]
     velocity: tuple[str, ...]
     accel: tuple[str, ...]
+    force: tuple[str, ...] = ()
+    force_requested: bool = False
+    frequency: bool = False
 
 
 def _wanted(deck: Deck, notes: list[str]) -> _Wanted:
@@ -1198,6 +1628,8 @@ def _wanted(deck: Deck, notes: list[str]) -> _Wanted:
     everything = tuple(j.name for j in lk.joints) + tuple(p.name for p in lk.points)
     springs = tuple(_spring_points(deck))
     names: dict[str, list[str]] = {"POSITION": [], "VELOCITY": [], "ACCEL": []}
+    force: list[str] = []
+    force_requested = frequency = False
     for r in deck.requests:
         if r.object in names:
             for n in r.names:
@@ -1205,11 +1637,17 @@ def _wanted(deck: Deck, notes: list[str]) -> _Wanted:
                     if m not in names[r.object]:
                         names[r.object].append(m)
         elif r.object == "FORCE":
-            notes.append(f"line {r.line}: {r.command} FORCE({', '.join(r.names)}) is not analysed "
-                         "in this version (kinematic run only)")
+            force_requested = True
+            for n in r.names:
+                for m in (tuple(j.name for j in lk.joints) if n == "ALL" else (n,)):
+                    if m not in force:
+                        force.append(m)
+        elif r.object == "FREQUENCY":
+            frequency = True
         elif r.object != "HEADING":
             notes.append(f"line {r.line}: {r.command} {r.object} is not produced by this version")
-    return _Wanted(tuple(names["POSITION"]), tuple(names["VELOCITY"]), tuple(names["ACCEL"]))
+    return _Wanted(tuple(names["POSITION"]), tuple(names["VELOCITY"]), tuple(names["ACCEL"]),
+                   tuple(force), force_requested, frequency)
 
 
 def _spring_points(deck: Deck) -> dict[str, tuple[str, str]]:
@@ -1305,6 +1743,8 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
     unit = deck.length_unit_m
     in_vals = (np.array([joint_from_si(deck.linkage.joint(input_joint), [v], unit)[0] for v in reached])
                if input_joint is not None else np.zeros(0))
+    forces, eq_doc, freqs, where, status = _force_analyses(model, deck, qs, design, held, wanted,
+                                                           status, notes)
     f = tables.frozen
     return DeckRun(deck.title, input_joint, np.asarray(in_vals, dtype=float),
                    joint_positions=f(tables.joint_positions), joint_origins=f(tables.joint_origins),
@@ -1316,7 +1756,152 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
                    point_accelerations=f(tables.point_accelerations), design=design, mobility=mob,
                    sweep=sw, status=status, iterations=np.asarray(its, dtype=np.int64),
                    residual_norm=np.asarray(norms, dtype=float), rate_status=tables.rate_status,
-                   notes=tuple(notes), length_unit_m=unit)
+                   notes=tuple(notes), length_unit_m=unit, forces=tuple(forces), equilibrium=eq_doc,
+                   frequencies=tuple(freqs), force_positions=where, force_unit_N=deck.force_unit_N)
+
+
+def _force_analyses(model: Model, deck: Deck, qs: FloatArray, design: ClosureResult,
+                    held: Mapping[str, FloatArray], wanted: _Wanted, status: SolverStatus,
+                    notes: list[str]) -> tuple[list[dict[str, Any]], dict[str, Any] | None,
+                                               list[dict[str, Any]], str, SolverStatus]:
+    """FIND EQUILIB, PRINT FORCE and PRINT FREQUENCY (section 5) on the positions of the run."""
+    from ..analysis.equilibrium import equilibrium
+    from ..analysis.modes import natural_frequencies
+    from ..analysis.statics import static_forces
+    held_names = tuple(deck.inputs) + tuple(n for n in held if n not in deck.inputs)
+    positions: Sequence[FloatArray] = list(qs)
+    where = "sweep"
+    eq_doc: dict[str, Any] | None = None
+    if deck.mode == "dynamic":
+        notes.append("FIND DYNAMICS is not analysed in this version (kinematic positions used)")
+    if deck.mode == "static":
+        where = "equilibrium"
+        positions = []
+        if design.converged:
+            eq = equilibrium(model, design.q, start_inputs(deck))
+            eq_doc = equilibrium_document(deck, model, eq)
+            if eq.converged:
+                positions = [eq.q]
+            else:
+                notes.append(f"FIND EQUILIB did not converge: {eq.message}")
+                status = eq.status
+        if len(qs) > 1:
+            notes.append("static mode: the equilibrium is found once, with the DATA POSITION inputs "
+                         "at their start values (the sweep is kinematic)")
+    forces: list[dict[str, Any]] = []
+    if wanted.force_requested:
+        joints = [n for n in wanted.force if n in {j.name for j in deck.linkage.joints}]
+        if deck.velocities and any(b.mass for b in deck.linkage.bodies):
+            notes.append("FORCE results are static: the inertia (d'Alembert) loads of DATA VELOCITY "
+                         "are not included")
+        for q in positions:
+            forces.append(statics_document(deck, model, static_forces(model, q, held_names),
+                                           joints=joints))
+    freqs: list[dict[str, Any]] = []
+    if wanted.frequency:
+        for q in positions:
+            try:
+                freqs.append(modes_document(natural_frequencies(model, q, held_names)))
+            except ModelError as e:
+                freqs.append({"status": "error", "message": str(e), "frequencies_hz": [],
+                              "damping_ratios": [], "mode_shapes": []})
+                notes.append(f"PRINT FREQUENCY: {e}")
+                break
+    return forces, eq_doc, freqs, where, status
+
+
+def start_inputs(deck: Deck) -> dict[str, FloatArray]:
+    """The DATA POSITION joints at their start values, and fully numeric DATA MOTION joints at
+    theirs [rad | m] (what IMP holds at the first position)."""
+    out = {n: np.array([start]) for n, (start, _, _) in deck.inputs.items()}
+    for n, vals in deck.motions.items():
+        if all(v is not None for v in vals) and n not in out:
+            out[n] = np.array(vals, dtype=float)
+    return out
+
+
+# ---------------------------------------------------------------------- deck-unit documents
+def _generalised_to_deck(deck: Deck, joint: str, values: Sequence[float | None]) -> list[float | None]:
+    """Generalised forces on a joint's variables, SI [N m | N] -> deck [force length | force]."""
+    j = deck.linkage.joint(joint)
+    F, L = deck.force_unit_N, deck.length_unit_m
+    if j.type is JointType.SCREW:      # our variable is the angle; IMP's the slide: Q / pitch
+        return [None if v is None else v / j.pitch / F for v in values]
+    return [None if v is None else v / (F * L if k == "angle" else F)
+            for v, k in zip(values, j.type.variable_kinds)]
+
+
+def elements_document(deck: Deck, elements: Sequence[Any]) -> dict[str, dict[str, Any]]:
+    """Element states (:class:`linkage.loads.ElementState`) in deck units: name -> {kind, force,
+    length, slack}. Two-point elements: tension [force], length [length]; FORCE: magnitude
+    [force]; TORQUE: [force length]; joint elements: one value per variable [force length |
+    force]."""
+    F, L = deck.force_unit_N, deck.length_unit_m
+    joint_of = {e.name: e.joint for e in deck.linkage.elements if hasattr(e, "joint")}
+    out: dict[str, dict[str, Any]] = {}
+    for e in elements:
+        if isinstance(e.force, tuple):
+            force: Any = _generalised_to_deck(deck, joint_of[e.name], e.force)
+        elif e.kind == "torque":
+            force = e.force / (F * L)
+        else:
+            force = e.force / F
+        out[e.name] = {"kind": e.kind, "force": force,
+                       "length": None if e.length is None else e.length / L, "slack": e.slack}
+    return out
+
+
+def statics_document(deck: Deck, model: Model, result: Any, *,
+                     joints: Sequence[str] | None = None) -> dict[str, Any]:
+    """A :class:`~linkage.analysis.statics.StaticForcesResult` in deck units.
+
+    Keys: ``status``, ``message``, ``residual`` [SI, N | N m], ``redundant_constraints``,
+    ``reactions`` (joint -> {force: [u, v, w] [force], moment: [u, v, w] [force length]}, by
+    link 1 on link 2 along link 2's element axes; None for an indeterminate component; only
+    ``joints`` if given), ``input_forces`` (joint -> one value per variable [force length |
+    force]), ``elements`` (:func:`elements_document`), ``joints`` (joint variables at the
+    position [deg | length])."""
+    F, L = deck.force_unit_N, deck.length_unit_m
+    names = list(result.reactions) if joints is None else list(joints)
+    reactions = {}
+    for n in names:
+        r = result.reactions[n]
+        reactions[n] = {"force": [None if c is None else c / F for c in r.force],
+                        "moment": [None if c is None else c / (F * L) for c in r.moment]}
+    jv = joint_values(model, result.q)
+    return {"status": result.status.value, "message": result.message, "residual": result.residual,
+            "redundant_constraints": list(result.redundant), "reactions": reactions,
+            "input_forces": {n: _generalised_to_deck(deck, n, v) for n, v in result.input_forces.items()},
+            "elements": elements_document(deck, result.elements),
+            "joints": {n: joint_from_si(deck.linkage.joint(n), v, L).tolist() for n, v in jv.items()}}
+
+
+def equilibrium_document(deck: Deck, model: Model, result: Any) -> dict[str, Any]:
+    """An :class:`~linkage.analysis.equilibrium.EquilibriumResult` in deck units: ``status``,
+    ``iterations``, ``stability``, ``residual`` (max reduced generalised force, SI [N | N m]),
+    ``joints`` (joint -> variables [deg | length]), ``elements`` (:func:`elements_document`),
+    ``message``."""
+    L = deck.length_unit_m
+    jv = joint_values(model, result.q)
+    return {"status": result.status.value, "iterations": int(result.iterations),
+            "stability": result.stability,
+            "residual": float(result.residual) if math.isfinite(result.residual) else None,
+            "joints": {n: joint_from_si(deck.linkage.joint(n), v, L).tolist() for n, v in jv.items()},
+            "elements": elements_document(deck, result.elements), "message": result.message}
+
+
+def modes_document(result: Any) -> dict[str, Any]:
+    """A :class:`~linkage.analysis.modes.ModesResult` as a document: ``status``,
+    ``frequencies_hz`` (ascending), ``frequencies_rad_s`` (as IMP prints them),
+    ``damping_ratios``, ``mode_shapes`` (rows = modes, tangent coordinates), ``time_constants_s``
+    (overdamped or unstable motions), ``message``."""
+    f = np.asarray(result.frequencies_hz, dtype=float)
+    return {"status": result.status.value, "frequencies_hz": f.tolist(),
+            "frequencies_rad_s": (2.0 * math.pi * f).tolist(),
+            "damping_ratios": np.asarray(result.damping_ratios).tolist(),
+            "mode_shapes": np.asarray(result.mode_shapes).tolist(),
+            "time_constants_s": np.asarray(result.time_constants_s).tolist(),
+            "message": result.message}
 
 
 @dataclass

@@ -1,0 +1,64 @@
+"""``arthrolab gait loads``: muscle, ligament and contact loads over a stance (seed 004).
+
+Argument parsing and printing only; the work is :func:`lowerlimb.loads.run_gait_loads`.
+With ``--json`` stdout holds exactly one JSON document; the progress bar and messages go to stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from .distribution import CRITERIA
+from .loads import CASES, run_gait_loads
+
+__all__ = ["register", "gait_loads"]
+
+
+def _progress(done: int, total: int) -> None:
+    width = 30
+    k = int(width * done / max(total, 1))
+    sys.stderr.write(f"\r[{'#' * k}{'.' * (width - k)}] {done}/{total} frames")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def gait_loads(args: argparse.Namespace) -> int:
+    """Handler of ``gait loads``; returns the exit code (0 all frames converged, 1 otherwise)."""
+    res = run_gait_loads(trial=args.trial, case=args.case, criterion=args.criterion,
+                         solver=args.solver, out_dir=args.out,
+                         progress=None if args.quiet else _progress)
+    bad = [k for k, s in enumerate(res.frame_status) if s != "converged"]
+    if args.json:
+        doc: dict[str, Any] = res.as_dict()
+        json.dump(doc, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print(f"case {res.case} ({CASES[res.case].description})")
+        print(f"criterion {res.criterion}, solver {res.solver}, {res.time_s.size} frames, "
+              f"{1e3 * res.time_per_frame_s:.2f} ms per frame")
+        print(f"max moment residual {float(res.moment_residual_Nm.max()):.3g} N m; "
+              f"peak patellar ligament {float(res.patellar_ligament_force_N.max()):.1f} N")
+        for f in res.files:
+            print(f"wrote {f}")
+    if bad:
+        print(f"gait loads: {len(bad)} frame(s) did not converge: {bad}", file=sys.stderr)
+    return 0 if not bad else 1
+
+
+def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """Add ``gait`` (with ``loads``) to the ``arthrolab`` command."""
+    gait = subparsers.add_parser("gait", help="gait analyses of the lower limb (seed 004)")
+    sub = gait.add_subparsers(dest="gait_command", required=True, metavar="ANALYSIS")
+    p = sub.add_parser("loads", help="muscle, ligament and contact loads over the stance")
+    p.add_argument("--trial", default="default",
+                   help="'default' (bundled OpenSim subject01) or a directory with *ik*.mot and *grf*.mot")
+    p.add_argument("--case", default="I", choices=list(CASES), help="model variant of the thesis")
+    p.add_argument("--criterion", default="cubic_stress", choices=list(CRITERIA))
+    p.add_argument("--solver", default="osqp", help="qpsolvers backend (osqp, daqp, proxqp, ...)")
+    p.add_argument("--out", default=None, help="directory for CSV, .sto and figures")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=gait_loads)

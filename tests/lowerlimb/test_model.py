@@ -1,0 +1,116 @@
+"""Model geometry: frames, patella, knee contact path, moment arms by finite differences."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from linkage.exceptions import DataError, ModelError
+from lowerlimb.gait import load_default_trial
+from lowerlimb.inverse_dynamics import limb_motion, spatial_inverse_dynamics
+from lowerlimb.loads import build_frame_problems
+from lowerlimb.model import (COORDINATES, THETA_CRITICAL_RAD, build_limb_model, grood_suntay_angles,
+                             joint_configuration, knee_kinematics, limb_pose, muscle_lengths,
+                             patella_position, patellar_ratio, thesis_rotation_matrix)
+
+
+@pytest.fixture(scope="module")
+def hinge():
+    return build_limb_model("hinge")
+
+
+@pytest.fixture(scope="module")
+def moving():
+    return build_limb_model("moving_contact")
+
+
+def test_frames_orthonormal(moving):
+    q = joint_configuration(moving, {"hip_flexion_r": 0.3, "hip_adduction_r": -0.1,
+                                     "knee_angle_r": -0.5, "ankle_angle_r": 0.2})
+    pose = limb_pose(moving, q)
+    for R in pose.R.values():
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+        assert np.linalg.det(R) == pytest.approx(1.0)
+    np.testing.assert_allclose(np.linalg.norm(pose.contact_normal), 1.0)
+
+
+def test_thesis_rotation_matrix_matches_printed_columns():
+    th, ph, ga = 0.4, -0.2, 0.3
+    Q = thesis_rotation_matrix(th, ph, ga)
+    np.testing.assert_allclose(Q.T @ Q, np.eye(3), atol=1e-12)
+    c, s = math.cos, math.sin
+    printed = np.array([[c(th) * c(ga) + s(th) * s(ph) * s(ga), -c(ph) * s(ga)],
+                        [c(th) * s(ga) - s(th) * s(ph) * c(ga), c(ph) * c(ga)],
+                        [-s(th) * c(ph), -s(ph)]])
+    np.testing.assert_allclose(Q[:, :2], printed, atol=1e-12)
+
+
+def test_grood_suntay_recovers_flexion(hinge):
+    q = joint_configuration(hinge, {"knee_angle_r": -0.6, "hip_flexion_r": 0.4})
+    pose = limb_pose(hinge, q)
+    ang = grood_suntay_angles(pose.R["femur"], pose.R["tibia"])
+    np.testing.assert_allclose(ang, [0.6, 0.0, 0.0], atol=1e-12)
+    with pytest.raises(DataError, match="rotation"):
+        grood_suntay_angles(np.ones((3, 3)), np.eye(3))
+
+
+def test_patella_continuous_at_theta_c():
+    a = patella_position(THETA_CRITICAL_RAD - 1e-9)
+    b = patella_position(THETA_CRITICAL_RAD + 1e-9)
+    np.testing.assert_allclose(a, b, atol=1e-7)
+    assert math.degrees(THETA_CRITICAL_RAD) == pytest.approx(55.7, abs=0.1)   # "56 deg"
+    assert patellar_ratio(math.radians(20)) == 1.0
+    assert patellar_ratio(math.radians(60)) == pytest.approx(0.8)
+
+
+def test_rolling_contact_satisfies_eq11():
+    k = knee_kinematics("moving_contact")
+    from lowerlimb.tables import load_joint_surfaces
+    s = load_joint_surfaces()
+    for th in np.radians([0.0, 10.0, 30.0]):
+        xf = float(np.interp(th, k.theta_rad, k.femoral_contact_m[:, 0]))
+        u = float(k.tibial_contact(th)[0] - k.d0_m[0])
+        f1, f2 = float(s.tibia(u, 1)), -float(s.femur(xf, 1))
+        # eq 11 with the femoral slope in proximal-y convention: tangents colinear after Rz(-theta)
+        assert math.atan(f2) == pytest.approx(math.atan(f1) - th, abs=1e-3)
+    assert k.tibial_contact(math.radians(20))[0] < k.tibial_contact(0.0)[0]   # posterior roll back
+    with pytest.raises(ModelError, match="outside"):
+        k.translation(math.radians(80))
+    with pytest.raises(ModelError, match="unknown knee variant"):
+        knee_kinematics("ball")
+
+
+@pytest.mark.parametrize("coord,row", [("knee_angle_r", "knee_Mz"), ("hip_flexion_r", "hip_Mz")])
+def test_moment_arms_are_minus_dL_dtheta(hinge, coord, row):
+    trial = load_default_trial()
+    motion = limb_motion(trial, trial.kinematics_time_s[[20]])
+    loads = spatial_inverse_dynamics(hinge, motion)
+    fp = build_frame_problems(hinge, loads, "III")[0]
+    labels = list(fp.problem.eq_labels)
+    arms = fp.moment_rows[labels.index(row)]
+    c = dict(zip(COORDINATES, motion.coords[0]))
+    h = 1e-6
+    cp, cm = dict(c), dict(c)
+    cp[coord] += h
+    cm[coord] -= h
+    dL = (muscle_lengths(hinge, joint_configuration(hinge, cp))
+          - muscle_lengths(hinge, joint_configuration(hinge, cm))) / (2 * h)
+    crossing = np.abs(arms) > 0
+    # the patellar ligament starts at the patella point, which itself moves with flexion
+    # (patella_position), so its length derivative is not its moment arm: exclude it
+    crossing[list(hinge.muscle_keys).index("patellar_ligament")] = False
+    assert crossing.sum() >= 5
+    np.testing.assert_allclose(arms[crossing], -dL[crossing], atol=1e-7)
+
+
+def test_nan_in_trial_raises_data_error():
+    trial = load_default_trial()
+    q = np.array(trial.q)
+    q[5, 3] = np.nan
+    with pytest.raises(DataError, match="NaN"):
+        limb_motion(dataclasses.replace(trial, q=q))
+
+
+def test_unknown_coordinate_raises(hinge):
+    with pytest.raises(ModelError, match="unknown coordinates"):
+        joint_configuration(hinge, {"knee_flexion": 0.1})
