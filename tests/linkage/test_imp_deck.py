@@ -165,7 +165,8 @@ def test_run_fourbar_matches_freudenstein_closed_form():
                     - mechanisms.freudenstein_output(a, b, c, d, th - h, branch)) / (2 * h) for th in crank])
     np.testing.assert_allclose(psidot, 10.0 * fd, atol=1e-5)
     assert run.joint_accelerations["JD"].shape == (25, 1)
-    assert any("FORCE" in n and "not analysed" in n for n in run.notes)
+    assert run.forces and run.forces[0]["status"] == "converged"     # PRINT/FORCE(JA,JD) analysed
+    assert set(run.forces[0]["reactions"]) == {"JA", "JD"}
 
 
 def test_run_as_dict_is_json():
@@ -417,7 +418,7 @@ def test_round_trip_property(seed, unit):
     _same_model(first, second, rng)
 
 
-def test_force_statements_are_kept_not_analysed():
+def test_force_statements_are_kept_in_order():
     extra = ("SPRING(PR, PF) = S1\nDAMPER(PR, PF) = D1\nTORQUE(CPLR / PR, PF) = T1\n"
              "DATA SPRING(S1) = 3, 1.5\nDATA DAMPER(D1) = 0.2\nDATA TORQUE(T1) = 4\n"
              "DATA INERTIA(CPLR, JB) = 1, 2, 3, 0, 0, 0\nFIND DYNAMICS\nDATA TIME = 1, 0.001, 0.01\n"
