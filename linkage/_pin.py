@@ -62,6 +62,7 @@ class PinTree:
         self.model.name = name
         self.model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
         self.data: "pin.Data | None" = None
+        self.n_extra = 0          # Euclidean coordinates appended after Pinocchio's (contact parameters)
 
     # ------------------------------------------------------------------ assembly
     def add_joint(self, parent: int, placement: Pose, kind: str, name: str, pitch: float = 0.0) -> int:
@@ -83,17 +84,40 @@ class PinTree:
     def set_gravity(self, g: Sequence[float]) -> None:
         self.model.gravity = pin.Motion(np.concatenate([np.asarray(g, dtype=float), np.zeros(3)]))
 
+    def add_extra_coordinates(self, n: int) -> int:
+        """Append n Euclidean coordinates (q and v) after Pinocchio's; returns the first index
+        (the same in q and in v counted from the end of Pinocchio's part)."""
+        first = self.n_extra
+        self.n_extra += n
+        return first
+
     def finalize(self) -> None:
         self.data = self.model.createData()
+        self._nqp = int(self.model.nq)
+        self._nvp = int(self.model.nv)
 
     # ------------------------------------------------------------------ sizes, manifold
     @property
     def nq(self) -> int:
-        return int(self.model.nq)
+        return int(self.model.nq) + self.n_extra
 
     @property
     def nv(self) -> int:
+        return int(self.model.nv) + self.n_extra
+
+    @property
+    def nq_pin(self) -> int:
+        return int(self.model.nq)
+
+    @property
+    def nv_pin(self) -> int:
         return int(self.model.nv)
+
+    def _pad_columns(self, A: FloatArray) -> FloatArray:
+        if not self.n_extra:
+            return A
+        pad = np.zeros(A.shape[:-1] + (self.n_extra,))
+        return np.concatenate([A, pad], axis=-1)
 
     def joint_index(self, joint: int) -> tuple[int, int, int, int]:
         """(idx_q, nq, idx_v, nv) of pin joint ``joint``."""
@@ -101,22 +125,28 @@ class PinTree:
         return int(m.idx_qs[joint]), int(m.nqs[joint]), int(m.idx_vs[joint]), int(m.nvs[joint])
 
     def neutral(self) -> FloatArray:
-        return np.array(pin.neutral(self.model))
+        return np.concatenate([np.array(pin.neutral(self.model)), np.zeros(self.n_extra)])
 
     def integrate(self, q: FloatArray, dv: FloatArray) -> FloatArray:
-        return np.array(pin.integrate(self.model, q, dv))
+        nq, nv = self._nqp, self._nvp
+        out = np.array(pin.integrate(self.model, q[:nq], dv[:nv]))
+        return np.concatenate([out, q[nq:] + dv[nv:]]) if self.n_extra else out
 
     def difference(self, q0: FloatArray, q1: FloatArray) -> FloatArray:
-        return np.array(pin.difference(self.model, q0, q1))
+        nq = self._nqp
+        out = np.array(pin.difference(self.model, q0[:nq], q1[:nq]))
+        return np.concatenate([out, q1[nq:] - q0[nq:]]) if self.n_extra else out
 
     def normalize(self, q: FloatArray) -> FloatArray:
-        return np.array(pin.normalize(self.model, np.array(q, dtype=float)))
+        nq = self._nqp
+        out = np.array(pin.normalize(self.model, np.array(q[:nq], dtype=float)))
+        return np.concatenate([out, q[nq:]]) if self.n_extra else out
 
     # ------------------------------------------------------------------ kinematics
     def frame_poses(self, q: FloatArray, frames: Sequence[int]) -> tuple[FloatArray, FloatArray]:
         """World positions (n, 3) [m] and rotations (n, 3, 3) of ``frames``."""
         m, d = self.model, self.data
-        pin.framesForwardKinematics(m, d, q)
+        pin.framesForwardKinematics(m, d, q[:self._nqp])
         n = len(frames)
         p = np.empty((n, 3))
         R = np.empty((n, 3, 3))
@@ -130,18 +160,18 @@ class PinTree:
         """Positions (n, 3), rotations (n, 3, 3) and world-aligned Jacobians (n, 6, nv):
         rows 0-2 the velocity of the frame origin, rows 3-5 the angular velocity (world axes)."""
         m, d = self.model, self.data
-        pin.computeJointJacobians(m, d, q)
+        pin.computeJointJacobians(m, d, q[:self._nqp])
         pin.updateFramePlacements(m, d)
         n = len(frames)
         p = np.empty((n, 3))
         R = np.empty((n, 3, 3))
-        J = np.empty((n, 6, m.nv))
+        J = np.zeros((n, 6, self.nv))
         lwa = pin.LOCAL_WORLD_ALIGNED
         for k, f in enumerate(frames):
             M = d.oMf[f]
             p[k] = M.translation
             R[k] = M.rotation
-            J[k] = np.asarray(pin.getFrameJacobian(m, d, f, lwa)).reshape(6, m.nv)  # (6,) when nv = 1
+            J[k, :, :m.nv] = np.asarray(pin.getFrameJacobian(m, d, f, lwa)).reshape(6, m.nv)  # (6,) if nv = 1
         return p, R, J
 
     def frame_motion(self, q: FloatArray, v: FloatArray, frames: Sequence[int]
@@ -149,7 +179,7 @@ class PinTree:
         """For joint accelerations a = 0: origin velocities (n, 3), angular velocities (n, 3),
         classical origin accelerations (n, 3) and angular accelerations (n, 3), world axes."""
         m, d = self.model, self.data
-        pin.forwardKinematics(m, d, q, v, np.zeros(m.nv))
+        pin.forwardKinematics(m, d, q[:self._nqp], v[:self._nvp], np.zeros(m.nv))
         pin.updateFramePlacements(m, d)
         n = len(frames)
         lin = np.empty((n, 3))
@@ -173,28 +203,36 @@ class PinTree:
         the world origin [N m]); returns tau (nv,) and each pin joint's transmitted wrench (6,)
         (force, moment) in its local joint frame (index 0: the universe, zero)."""
         m, d = self.model, self.data
+        nq, nv = self._nqp, self._nvp
+        q, v, a = q[:nq], v[:nv], a[:nv]
         pin.forwardKinematics(m, d, q)
         fext = [pin.Force.Zero() for _ in range(m.njoints)]
         for jid, F_w, M_o in wrenches:
             f = d.oMi[jid].actInv(pin.Force(np.asarray(F_w, dtype=float), np.asarray(M_o, dtype=float)))
             fext[jid] = fext[jid] + f
-        tau = np.array(pin.rnea(m, d, q, v, a, fext))
+        tau = np.concatenate([np.array(pin.rnea(m, d, q, v, a, fext)).reshape(nv), np.zeros(self.n_extra)])
         forces = [np.concatenate([d.f[j].linear, d.f[j].angular]) for j in range(m.njoints)]
         return tau, forces
 
     def mass_matrix(self, q: FloatArray) -> FloatArray:
         """Joint-space mass matrix (nv, nv) [kg | kg m | kg m^2]."""
-        M = np.array(pin.crba(self.model, self.data, q)).reshape(self.nv, self.nv)
-        return np.triu(M) + np.triu(M, 1).T
+        nv = self._nvp
+        M = np.array(pin.crba(self.model, self.data, q[:self._nqp])).reshape(nv, nv)
+        M = np.triu(M) + np.triu(M, 1).T
+        if self.n_extra:
+            full = np.zeros((self.nv, self.nv))
+            full[:nv, :nv] = M
+            return full
+        return M
 
     def joint_placements(self, q: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         """World rotation (3, 3) and translation (3,) of every pin joint frame (0: universe)."""
-        pin.forwardKinematics(self.model, self.data, q)
+        pin.forwardKinematics(self.model, self.data, q[:self._nqp])
         return [(np.array(M.rotation), np.array(M.translation)) for M in self.data.oMi]
 
     def potential_energy(self, q: FloatArray) -> float:
         """Gravitational potential energy [J] of the tree's bodies."""
-        return float(pin.computePotentialEnergy(self.model, self.data, q))
+        return float(pin.computePotentialEnergy(self.model, self.data, q[:self._nqp]))
 
 
 __all__ = ["PinTree"]

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ._pin import PinTree
 from .exceptions import ModelError
 from .joints import LINEAR_TREE_TYPES, joint_motion, pin_coordinates, pin_tree_joint
-from .model import Joint, JointType, Linkage
+from .model import HigherPair, Joint, JointType, Linkage
 from .spatial import Pose
 
 FloatArray = NDArray[np.float64]
@@ -49,6 +49,23 @@ class JointRecord:
 
 
 @dataclass(frozen=True, slots=True)
+class PairRecord:
+    """How one higher pair was compiled: surface frames, contact-parameter indices (the same
+    offset in q and in v: they are Euclidean coordinates appended after Pinocchio's), rows."""
+
+    pair: HigherPair
+    frame1: int
+    frame2: int
+    iq: int
+    iv: int
+    row_offset: int
+
+    @property
+    def name(self) -> str:
+        return self.pair.name
+
+
+@dataclass(frozen=True, slots=True)
 class LoopInfo:
     """One independent loop: the cut joint and the ordered joints of the fundamental cycle."""
 
@@ -81,6 +98,7 @@ class Model:
     length_scale: float                   # characteristic length [m] for unit-free rank tests
     design_q: FloatArray
     tree_parent: dict[str, tuple[str, str] | None]   # body -> (parent body, joint) in the tree
+    pair_records: tuple[PairRecord, ...] = ()
     cache: dict[str, Any] = field(default_factory=dict, repr=False)   # derived evaluation plans
 
     @property
@@ -258,6 +276,11 @@ def compile_linkage(linkage: Linkage) -> Model:
                     for p in linkage.points}
     body_frames = {b.name: tree.add_frame(f"body:{b.name}", body_joint[b.name], body_place[b.name])
                    for b in linkage.bodies}
+    pair_frames = []
+    for hp in linkage.higher_pairs:
+        f1 = tree.add_frame(f"{hp.name}@1", body_joint[hp.body1], body_place[hp.body1] * hp.frame1)
+        f2 = tree.add_frame(f"{hp.name}@2", body_joint[hp.body2], body_place[hp.body2] * hp.frame2)
+        pair_frames.append((f1, f2, tree.add_extra_coordinates(hp.n_params)))
     tree.finalize()
 
     records: list[JointRecord] = []
@@ -277,7 +300,13 @@ def compile_linkage(linkage: Linkage) -> Model:
             rec = JointRecord(j, idx, True, rev, jid, iq, iv, f1, f2, var_off)
         records.append(rec)
         var_off += j.type.dof
+    pair_records = []
+    for hp, (f1, f2, first) in zip(linkage.higher_pairs, pair_frames):
+        pair_records.append(PairRecord(hp, f1, f2, tree.nq_pin + first, tree.nv_pin + first, row_off))
+        row_off += hp.n_rows
+        row_len.extend([True] * (hp.n_rows - (1 if hp.planar else 2)) + [False] * (1 if hp.planar else 2))
     col_len = np.zeros(tree.nv, dtype=bool)
+    col_len[tree.nv_pin:] = True
     for rec in records:
         if rec.is_tree and rec.pin_joint >= 0:
             kinds = rec.type.variable_kinds
@@ -288,10 +317,12 @@ def compile_linkage(linkage: Linkage) -> Model:
             for k, kind in enumerate(kinds):
                 col_len[rec.idx_v + k] = kind == "length"
     design_q = _configuration_from_poses(tree, edges, joint_pin, {b.name: b.design_pose for b in linkage.bodies})
-    loops = tuple(_loop_of_cut(parent, c) for c in cuts)
+    for rec in pair_records:
+        design_q[rec.iq:rec.iq + rec.pair.n_params] = rec.pair.params1 + rec.pair.params2
+    loops = tuple(_loop_of_cut(parent, c) for c in list(cuts) + list(linkage.higher_pairs))
     return Model(linkage, tree, tuple(records), tuple(r for r in records if not r.is_tree), loops,
                  body_joint, body_place, point_frames, body_frames, row_off, np.array(row_len, dtype=bool),
-                 col_len, _length_scale(linkage), design_q, parent)
+                 col_len, _length_scale(linkage), design_q, parent, tuple(pair_records))
 
 
 def _configuration_from_poses(tree: PinTree, edges: list[tuple[Joint, str, str, bool]],
@@ -308,7 +339,8 @@ def _configuration_from_poses(tree: PinTree, edges: list[tuple[Joint, str, str, 
     return q
 
 
-def configuration_from_body_poses(model: Model, poses: dict[str, tuple[FloatArray, FloatArray]]) -> FloatArray:
+def configuration_from_body_poses(model: Model, poses: dict[str, tuple[FloatArray, FloatArray]],
+                                  contact_parameters: dict[str, FloatArray] | None = None) -> FloatArray:
     """The configuration (nq,) of ``model`` whose tree joints best realise the given world poses
     of the bodies (rotation (3, 3), origin (3,)) - e.g. to carry a configuration over to a variant
     of a linkage with some bodies removed (bodies missing from ``poses`` keep their design pose)."""
@@ -325,7 +357,11 @@ def configuration_from_body_poses(model: Model, poses: dict[str, tuple[FloatArra
             pb, cb = (j.body2, j.body1) if rev else (j.body1, j.body2)
             edges.append((j, pb, cb, rev))
             joint_pin[j.name] = (rec.pin_joint, rev)
-    return _configuration_from_poses(model.tree, edges, joint_pin, full)
+    q = _configuration_from_poses(model.tree, edges, joint_pin, full)
+    for rec in model.pair_records:
+        values = (contact_parameters or {}).get(rec.name)
+        q[rec.iq:rec.iq + rec.pair.n_params] = (rec.pair.params1 + rec.pair.params2) if values is None else values
+    return q
 
 
 def _row_units(jt: JointType) -> list[bool]:
@@ -355,4 +391,4 @@ def _length_scale(linkage: Linkage) -> float:
     return span if span > 1e-12 else 1.0
 
 
-__all__ = ["Model", "JointRecord", "LoopInfo", "compile_linkage", "configuration_from_body_poses"]
+__all__ = ["Model", "JointRecord", "PairRecord", "LoopInfo", "compile_linkage", "configuration_from_body_poses"]

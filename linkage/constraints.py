@@ -201,12 +201,116 @@ def _row_plan(model: Model) -> _RowPlan:
     return plan
 
 
+def _pair_rows(model: Model, q: FloatArray, need_J: bool) -> tuple[FloatArray, FloatArray | None]:
+    """Rows of every higher pair (order of ``model.pair_records``): surfaces: P1 - P2 (3),
+    nu1 . t2_x, nu1 . t2_z; planar curves: (P1 - P2) . x1, (P1 - P2) . y1, nu1 . t2. Contact
+    parameters are the Euclidean coordinates at ``rec.iq`` (q) / ``rec.iv`` (v)."""
+    recs = model.pair_records
+    frames: list[int] = []
+    for r in recs:
+        frames += [r.frame1, r.frame2]
+    if need_J:
+        p, R, J = model.tree.frame_jacobians(q, frames)
+    else:
+        p, R = model.tree.frame_poses(q, frames)
+        J = None
+    n_rows = sum(r.pair.n_rows for r in recs)
+    res = np.empty(n_rows)
+    jac = np.zeros((n_rows, model.nv)) if need_J else None
+    row = 0
+    for k, rec in enumerate(recs):
+        hp = rec.pair
+        k1 = int(hp.surface1.n_params)
+        s1 = q[rec.iq:rec.iq + k1]
+        s2 = q[rec.iq + k1:rec.iq + 2 * k1]
+        e1, e2 = hp.surface1.evaluate(s1), hp.surface2.evaluate(s2)
+        R1, R2, o1, o2 = R[2 * k], R[2 * k + 1], p[2 * k], p[2 * k + 1]
+        P1, P2 = R1 @ e1.r + o1, R2 @ e2.r + o2
+        nu1 = R1 @ e1.nu
+        T2 = R2 @ e2.dr                       # (3, k) tangents of surface 2, world
+        c1 = slice(rec.iv, rec.iv + k1)
+        c2 = slice(rec.iv + k1, rec.iv + 2 * k1)
+        if need_J:
+            assert J is not None and jac is not None
+            J1, J2 = J[2 * k], J[2 * k + 1]
+            JP1 = J1[:3] - _skew(P1 - o1) @ J1[3:]          # material point of body 1 at P1
+            JP2 = J2[:3] - _skew(P2 - o2) @ J2[3:]
+            dW = J1[3:] - J2[3:]
+        if hp.planar:
+            x1, y1 = R1[:, 0], R1[:, 1]
+            d = P1 - P2
+            for axis in (x1, y1):
+                res[row] = d @ axis
+                if need_J:
+                    jac[row] = axis @ (JP1 - JP2) + np.cross(axis, d) @ J1[3:]
+                    jac[row, c1] += axis @ (R1 @ e1.dr)
+                    jac[row, c2] -= axis @ (R2 @ e2.dr)
+                row += 1
+            t2 = T2[:, 0]
+            res[row] = nu1 @ t2
+            if need_J:
+                jac[row] = np.cross(nu1, t2) @ dW
+                jac[row, c1] += (R1 @ e1.dnu).T @ t2
+                jac[row, c2] += (R2 @ e2.ddr[:, 0, :]).T @ nu1
+            row += 1
+            continue
+        res[row:row + 3] = P1 - P2
+        if need_J:
+            jac[row:row + 3] = JP1 - JP2
+            jac[row:row + 3, c1] += R1 @ e1.dr
+            jac[row:row + 3, c2] -= R2 @ e2.dr
+        row += 3
+        for a in range(2):
+            t2 = T2[:, a]
+            res[row] = nu1 @ t2
+            if need_J:
+                jac[row] = np.cross(nu1, t2) @ dW
+                jac[row, c1] += (R1 @ e1.dnu).T @ t2
+                jac[row, c2] += (R2 @ e2.ddr[:, a, :]).T @ nu1
+            row += 1
+    return res, jac
+
+
+def _skew(v: FloatArray) -> FloatArray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _pair_drift(model: Model, q: FloatArray, v: FloatArray) -> FloatArray:
+    """gamma of the higher-pair rows, d(J)/dt v, by a central difference of their Jacobian along
+    the motion (error O(h^2) with h = 1e-5 in unit-free tangent units)."""
+    L = model.length_scale
+    col_s = np.where(model.col_is_length, L, 1.0)
+    vs = np.max(np.abs(v / col_s)) if v.size else 0.0
+    if vs == 0.0:
+        return np.zeros(sum(r.pair.n_rows for r in model.pair_records))
+    h = 1e-5 / vs
+    Jp = _pair_rows(model, model.integrate(q, h * v), True)[1]
+    Jm = _pair_rows(model, model.integrate(q, -h * v), True)[1]
+    assert Jp is not None and Jm is not None
+    return (Jp - Jm) @ v / (2.0 * h)
+
+
 def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
               ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     m = model.n_constraints
     nv = model.nv
     if m == 0:
         return np.zeros(0), np.zeros((0, nv)), (np.zeros(0) if v is not None else None)
+    if model.pair_records:
+        m_cut = sum(r.type.constraint_rows for r in model.cut_records)
+        r_c, J_c, g_c = _evaluate_cuts(model, q, need_J, v, m_cut) if m_cut else (
+            np.zeros(0), np.zeros((0, nv)) if need_J else None, np.zeros(0) if v is not None else None)
+        r_p, J_p = _pair_rows(model, q, need_J)
+        res = np.concatenate([r_c, r_p])
+        jac = np.vstack([J_c, J_p]) if need_J else None  # type: ignore[list-item]
+        gam = np.concatenate([g_c, _pair_drift(model, q, v)]) if v is not None else None  # type: ignore[list-item]
+        return res, jac, gam
+    return _evaluate_cuts(model, q, need_J, v, m)
+
+
+def _evaluate_cuts(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None, m: int
+                   ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+    nv = model.nv
     plan = _row_plan(model)
     frames = list(plan.frames)
     if need_J:
@@ -370,11 +474,23 @@ def joint_variable_rows(model: Model, q: FloatArray, names: Sequence[str]
 
 
 def loop_of_row(model: Model, row: int) -> str:
-    """Name of the cut joint (and so of the loop) that owns closure row ``row``."""
+    """Name of the cut joint or higher pair (and so of the loop) that owns closure row ``row``."""
     for r in model.cut_records:
         if r.row_offset <= row < r.row_offset + r.type.constraint_rows:
             return r.name
+    for p in model.pair_records:
+        if p.row_offset <= row < p.row_offset + p.pair.n_rows:
+            return p.name
     raise IndexError(row)
+
+
+def contact_parameters(model: Model, q: FloatArray) -> dict[str, tuple[FloatArray, FloatArray]]:
+    """Each higher pair's contact parameters (surface coordinates [m] on body 1 and on body 2)."""
+    out = {}
+    for rec in model.pair_records:
+        k = int(rec.pair.surface1.n_params)
+        out[rec.name] = (q[rec.iq:rec.iq + k].copy(), q[rec.iq + k:rec.iq + 2 * k].copy())
+    return out
 
 
 def scaled(model: Model, residual: FloatArray | None = None, jacobian: FloatArray | None = None
@@ -392,7 +508,8 @@ def scaled(model: Model, residual: FloatArray | None = None, jacobian: FloatArra
 
 
 __all__ = ["constraint_residual", "constraint_jacobian", "constraint_drift", "residual_and_jacobian",
-           "joint_values", "joint_variable_rows", "loop_of_row", "scaled", "point_positions", "body_poses"]
+           "joint_values", "joint_variable_rows", "loop_of_row", "scaled", "point_positions", "body_poses",
+           "contact_parameters"]
 
 
 def point_positions(model: Model, q: FloatArray, names: Sequence[str] | None = None) -> dict[str, FloatArray]:

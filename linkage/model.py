@@ -152,6 +152,36 @@ class Point:
     position: FloatArray
 
 
+@dataclass(frozen=True, slots=True)
+class HigherPair:
+    """Point contact between ``surface1`` (in frame ``frame1`` of ``body1``) and ``surface2`` (in
+    ``frame2`` of ``body2``), surfaces or planar curves from :mod:`linkage.surfaces`. The contact
+    parameters (surface coordinates [m] of the contact point on each body) join the unknowns;
+    ``params1`` / ``params2`` are their design values."""
+
+    name: str
+    body1: str
+    body2: str
+    surface1: Any
+    surface2: Any
+    frame1: Pose
+    frame2: Pose
+    params1: tuple[float, ...]
+    params2: tuple[float, ...]
+
+    @property
+    def n_params(self) -> int:
+        return int(self.surface1.n_params) + int(self.surface2.n_params)
+
+    @property
+    def planar(self) -> bool:
+        return int(self.surface1.n_params) == 1
+
+    @property
+    def n_rows(self) -> int:
+        return 3 if self.planar else 5
+
+
 @dataclass(frozen=True)
 class Linkage:
     """Validated, frozen mechanism description. Build it with :class:`LinkageBuilder`."""
@@ -164,6 +194,7 @@ class Linkage:
     elements: tuple[Any, ...] = ()
     metadata: Mapping[str, Any] = field(default_factory=dict)
     gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    higher_pairs: tuple[HigherPair, ...] = ()
 
     @property
     def ground(self) -> Body:
@@ -219,6 +250,7 @@ class LinkageBuilder:
         self._inputs: list[str] = []
         self._elements: list[Any] = []
         self._gravity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self._pairs: dict[str, HigherPair] = {}
         self.metadata: dict[str, Any] = {}
 
     def set_gravity(self, gravity: ArrayLike) -> None:
@@ -357,6 +389,34 @@ class LinkageBuilder:
             raise ModelError(f"{what}: a {jt.value} joint needs an axis")
         return frame_from_axis(o, _vec3(axis, f"{what} axis"), what)
 
+    # ------------------------------------------------------------------ higher pairs
+    def add_higher_pair(self, name: str, body1: str, surface1: Any, body2: str, surface2: Any, *,
+                        frame1: Any = None, frame2: Any = None, params1: ArrayLike | None = None,
+                        params2: ArrayLike | None = None) -> str:
+        """Point contact between ``surface1`` on ``body1`` and ``surface2`` on ``body2`` (both
+        surfaces, or both planar curves; :mod:`linkage.surfaces`). ``frame1`` / ``frame2``: the
+        surface frames in their bodies' coordinates (default: the body frames); ``params1`` /
+        ``params2``: contact parameters [m] at the design position (default zeros)."""
+        self._check_name(name, "higher pair")
+        if name in self._pairs or name in self._joints:
+            raise ModelError(f"duplicate joint / higher pair name {name!r}")
+        for b in (body1, body2):
+            if b not in self._bodies:
+                raise ModelError(f"higher pair {name!r}: unknown body {b!r}; known: {list(self._bodies)}")
+        if body1 == body2:
+            raise ModelError(f"higher pair {name!r} joins body {body1!r} to itself")
+        k1, k2 = int(surface1.n_params), int(surface2.n_params)
+        if k1 != k2:
+            raise ModelError(f"higher pair {name!r}: a surface cannot touch a planar curve (give two of a kind)")
+        p1 = tuple(float(x) for x in (np.zeros(k1) if params1 is None else np.atleast_1d(params1)))
+        p2 = tuple(float(x) for x in (np.zeros(k2) if params2 is None else np.atleast_1d(params2)))
+        if len(p1) != k1 or len(p2) != k2:
+            raise ModelError(f"higher pair {name!r}: expected {k1} contact parameters per body")
+        f1 = Pose.identity() if frame1 is None else as_pose(frame1, f"higher pair {name!r} frame1")
+        f2 = Pose.identity() if frame2 is None else as_pose(frame2, f"higher pair {name!r} frame2")
+        self._pairs[name] = HigherPair(name, body1, body2, surface1, surface2, f1, f2, p1, p2)
+        return name
+
     # ------------------------------------------------------------------ points, inputs
     def add_point(self, name: str, body: str, position: ArrayLike, *, coordinates: str = "body") -> str:
         """Add a named point on ``body``; ``position`` [m] in body coordinates, or in global
@@ -398,7 +458,7 @@ class LinkageBuilder:
             raise ModelError(f"linkage {self.name!r}: no ground body (add_body(..., ground=True))")
         ground = grounds[0].name
         adjacency: dict[str, set[str]] = {b: set() for b in self._bodies}
-        for j in self._joints.values():
+        for j in list(self._joints.values()) + list(self._pairs.values()):
             adjacency[j.body1].add(j.body2)
             adjacency[j.body2].add(j.body1)
         seen = {ground}
@@ -418,7 +478,7 @@ class LinkageBuilder:
                 check(self._bodies, self._points)
         return Linkage(self.name, tuple(self._bodies.values()), tuple(self._joints.values()),
                        tuple(self._points.values()), tuple(self._inputs), tuple(self._elements),
-                       dict(self.metadata), self._gravity)
+                       dict(self.metadata), self._gravity, tuple(self._pairs.values()))
 
     @classmethod
     def from_linkage(cls, linkage: Linkage) -> "LinkageBuilder":
@@ -430,6 +490,7 @@ class LinkageBuilder:
         b._inputs = list(linkage.inputs)
         b._elements = list(linkage.elements)
         b._gravity = linkage.gravity
+        b._pairs = {x.name: x for x in linkage.higher_pairs}
         b.metadata = dict(linkage.metadata)
         return b
 
@@ -440,15 +501,22 @@ class LinkageBuilder:
         if name in self._inputs:
             self._inputs.remove(name)
 
+    def remove_higher_pair(self, name: str) -> None:
+        if name not in self._pairs:
+            raise ModelError(f"unknown higher pair {name!r}; known: {list(self._pairs)}")
+        del self._pairs[name]
+
     def remove_body(self, name: str) -> None:
-        """Remove a body with its joints and points."""
+        """Remove a body with its joints, higher pairs and points."""
         if name not in self._bodies:
             raise ModelError(f"unknown body {name!r}; known: {list(self._bodies)}")
         del self._bodies[name]
+        for hp in [h for h in self._pairs.values() if name in (h.body1, h.body2)]:
+            del self._pairs[hp.name]
         for j in [j for j in self._joints.values() if name in (j.body1, j.body2)]:
             self.remove_joint(j.name)
         for p in [p for p in self._points.values() if p.body == name]:
             del self._points[p.name]
 
 
-__all__ = ["JointType", "Body", "Joint", "Point", "Linkage", "LinkageBuilder", "UNIVERSAL_OFFSET"]
+__all__ = ["JointType", "Body", "Joint", "Point", "HigherPair", "Linkage", "LinkageBuilder", "UNIVERSAL_OFFSET"]

@@ -16,7 +16,48 @@ Units (section 1). Conversion to SI happens here, once:
   pitch = lead * length_unit_m / (2 pi) [m/rad] from ``DATA SCREW(j) = lead`` (length per turn,
   its sign giving the hand).
 
-Reports (:class:`DeckRun`) go back to deck units: degrees, deck lengths, rad/s, length/s.
+Force and mass statements (section 4) become force elements and masses of the built
+:class:`~linkage.model.Linkage` (``F`` = ``force_unit_N`` [N per deck force unit], ``L`` =
+``length_unit_m``):
+
+* ``SPRING(p1, p2) = s`` + ``DATA SPRING(s) = rate, free length`` -> :class:`PointSpring`,
+  rate * F / L [N/m], free length * L [m] (both must be non-negative);
+* ``DATA SPRING(joint) = k1, free1; k2, free2; ...`` -> :class:`JointSpring` named
+  ``SPRING(joint)``: a torsional rate is torque **per degree**: k * 180/pi * F * L [N m/rad],
+  free angle in degrees -> rad; a slide rate k * F / L [N/m], free value * L; ``NONE`` skips;
+* ``DAMPER(p1, p2) = d`` + ``DATA DAMPER(d) = c`` -> :class:`PointDamper`, c * F / L [N s/m];
+  ``DATA DAMPER(joint) = c1, ...`` -> :class:`JointDamper` ``DAMPER(joint)``: torsional
+  c [force length s/rad] * F * L, slide c * F / L;
+* ``FORCE(pa / pb, pc) = f`` + ``DATA FORCE(f) = magnitude`` -> :class:`PointForce` at pa along
+  the current line pb -> pc (``along``; fixed in a link when pb and pc are on it), magnitude * F;
+* ``TORQUE(link / pb, pc) = t`` + ``DATA TORQUE(t) = magnitude`` -> :class:`BodyTorque` about
+  pb -> pc, magnitude * F * L [N m];
+* ``DATA FORCE(joint) = f1, ...`` / ``DATA TORQUE(joint) = ...`` -> :class:`JointForce`
+  ``FORCE(joint)`` / ``TORQUE(joint)``, per variable: on an angle * F * L [N m], on a slide * F
+  [N]; ``NONE`` skips. (Joint loads on SCREW and FLAT joints are refused.)
+* ``UNIT(MASS) = factor``: one deck mass unit is factor force s^2 / length (default 0.0025901,
+  lbm in in-lbf-s), so mass [kg] = value * UNIT(MASS) * F / L; it must precede all mass data;
+* ``DATA MASS(link, joint|LINK) = m; u, v, w``: mass [kg] as above (0 leaves the link massless),
+  centre of mass in that frame (fixed to the link when read, like DATA POINT) * L [m];
+* ``DATA INERTIA(link, joint|LINK) = Ixx, Iyy, Izz, Ixy, Ixz, Iyz`` (after DATA MASS): **taken
+  about the centre of mass**, components along the axes of the given frame (IMP leaves this
+  open; our choice), products of inertia Ixy = integral of x y dm, so the tensor is
+  [[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]]; value * UNIT(MASS) * F * L
+  [kg m^2], rotated into link axes. A DATA MASS without DATA INERTIA is a point mass (given the
+  inertia of a 1e-6 m radius of gyration, since the model needs a positive-definite inertia);
+* ``DATA GRAVITY = gx, gy, gz`` [length/s^2] * L -> m/s^2. A link with no mass has no weight.
+* ``FIND EQUILIB`` sets ``Deck.mode = "static"``, ``FIND DYNAMICS`` ``"dynamic"`` (not analysed).
+
+Extension statements (not IMP; see ``examples/decks/ligament_knee_2d.imp``):
+``LIGAMENT(p1, p2) = name`` + ``DATA LIGAMENT(name) = LAW, parameters``, a tension-only
+:class:`Ligament`, with LAW (first four letters suffice) one of ``QUADRATIC, K [force/length^2],
+slack length`` (:class:`QuadraticLaw`, K * F / L^2), ``WISMANS, k [force], slack length[,
+transition strain = 0.03]`` (:class:`ParabolicLinearLaw`), ``CROWNINSHIELD, area [mm^2], slack
+length`` (:class:`CrowninshieldLaw`; its 750 A e^2 is in N whatever F is), ``BLANKEVOORT, k
+[force], slack length[, transition strain = 0.06[, damping [force s]]]`` (:class:`BlankevoortLaw`).
+
+Reports (:class:`DeckRun`) go back to deck units: degrees, deck lengths, rad/s, length/s,
+forces in deck force units, moments and torques in force * length.
 
 Mapping of the joint statements (section 2) onto :class:`linkage.model.JointType`: REVOLUTE /
 REVLUT / XPIN / YPIN / ZPIN -> revolute, PRISM / XSLIDE / YSLIDE / ZSLIDE -> prismatic, SCREW ->
@@ -239,7 +280,7 @@ def tokenize(statement: Statement, *, source: str | None = None) -> list[_Token]
 # ---------------------------------------------------------------------- deck records
 @dataclass(frozen=True, slots=True)
 class ForceStatement:
-    """A force, mass or mode statement kept for a later analysis (not analysed here).
+    """A force, mass or mode statement as written (also turned into elements and masses).
 
     ``keyword`` is e.g. ``"SPRING"``, ``"DATA SPRING"``, ``"UNIT MASS"``, ``"FIND EQUILIB"``;
     ``items`` are its names (str) and numbers (float, in deck units) in order."""
@@ -290,6 +331,7 @@ class Deck:
     executes : int
         Number of ``EXECUTE`` statements.
     force_statements : tuple of ForceStatement
+        The force, mass and mode statements as written (the elements are in ``linkage``).
     length_unit_m : float
         Size of one deck length unit [m].
     statement_lines : mapping ``"joint:JA"``, ``"link:CRNK"``, ``"point:PR"``,
@@ -1119,10 +1161,10 @@ def _build_elements(p: _Parser, ground: str) -> list[Any]:
                        f"{'' if rec.kind == 'LIGAMENT' else ' or joint'} {rec.name!r}; {where}")
     out: list[Any] = []
     for el in p.elements.values():
-        rec = data.get(el.name)
-        if rec is None:
+        found = data.get(el.name)
+        if found is None:
             raise _err(p, el, f"{el.kind} {el.name!r} has no DATA {el.kind}({el.name})")
-        out.append(_point_element(p, el, rec, ground))
+        out.append(_point_element(p, el, found, ground))
     for (kind, joint), rec in joint_data.items():
         out.append(_joint_element(p, kind, p.joints[joint], rec))
     return out
@@ -1691,8 +1733,17 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
     coordinates are not held constant as IMP does: they take the minimum-norm correction. At each
     position the PRINT/LIST/STORE/PLOT requests for POSITION, VELOCITY and ACCEL of joints,
     points, links (position only) and point-to-point springs / dampers (length) are evaluated,
-    with ``DATA VELOCITY`` / ``DATA ACCEL`` on the swept joint (held joints at rest). FORCE and
-    other requests are listed in ``notes`` as not analysed.
+    with ``DATA VELOCITY`` / ``DATA ACCEL`` on the swept joint (held joints at rest).
+
+    Force analyses (deck units, see :func:`statics_document`, :func:`equilibrium_document`,
+    :func:`modes_document`): ``FIND EQUILIB`` runs :func:`~linkage.analysis.equilibrium.equilibrium`
+    from the design position with the DATA POSITION (and numeric DATA MOTION) joints held at
+    their start values; ``PRINT/LIST FORCE`` runs :func:`~linkage.analysis.statics.static_forces`
+    with those joints as inputs, at every kinematic position (kinematic mode) or at the
+    equilibrium (static mode), reporting the requested joints' reactions (None for
+    indeterminate components), every element and the input forces (static: no inertia loads);
+    ``PRINT FREQUENCY`` runs :func:`~linkage.analysis.modes.natural_frequencies` at the same
+    positions with those joints held. Other requests are listed in ``notes`` as not analysed.
 
     Parameters
     ----------
@@ -2154,4 +2205,5 @@ def design_joint_values(linkage: Linkage) -> dict[str, FloatArray]:
 
 __all__ = ["Deck", "DeckRun", "DeckWarning", "ForceStatement", "Request", "Statement", "Tolerance",
            "parse_deck", "read_deck", "run_deck", "write_deck", "split_statements", "tokenize",
-           "joint_to_si", "joint_from_si", "design_joint_values"]
+           "joint_to_si", "joint_from_si", "design_joint_values", "start_inputs",
+           "statics_document", "equilibrium_document", "modes_document", "elements_document"]

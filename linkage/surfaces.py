@@ -1,0 +1,178 @@
+"""Contact geometry for higher pairs: explicit surfaces y = f(x, z) and planar curves y = f(x)
+in a surface frame fixed to a body, with first and second derivatives.
+
+Every geometry gives, at parameters s (2 for a surface, 1 for a curve), the point r(s), the
+tangents dr/ds and second derivatives, and the (unnormalised) normal nu = (-f_x, 1, -f_z)
+(curves: (-f', 1, 0)) with its derivative. ``outward`` (+1 / -1) says whether nu or -nu points
+out of the body's material (toward the body it touches); a compressive contact force pushes the
+other body along the outward normal.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .exceptions import ModelError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class SurfaceEval:
+    """r (3,), dr (3, k) tangents, ddr (3, k, k), nu (3,), dnu (3, k)."""
+
+    r: FloatArray
+    dr: FloatArray
+    ddr: FloatArray
+    nu: FloatArray
+    dnu: FloatArray
+
+
+def _from_height(f: float, fx: float, fz: float, fxx: float, fxz: float, fzz: float, x: float, z: float) -> SurfaceEval:
+    r = np.array([x, f, z])
+    dr = np.array([[1.0, 0.0], [fx, fz], [0.0, 1.0]])
+    ddr = np.zeros((3, 2, 2))
+    ddr[1] = [[fxx, fxz], [fxz, fzz]]
+    nu = np.array([-fx, 1.0, -fz])
+    dnu = np.array([[-fxx, -fxz], [0.0, 0.0], [-fxz, -fzz]])
+    return SurfaceEval(r, dr, ddr, nu, dnu)
+
+
+@dataclass(frozen=True, slots=True)
+class PolynomialSurface:
+    """y = sum_ij c_ij x^i z^j [m] in the surface frame (x, z, y in metres); ``coefficients``
+    maps (i, j) to c_ij. The polynomials of seed 000 / seed 004 are of this kind."""
+
+    coefficients: Mapping[tuple[int, int], float]
+    outward: int = 1
+    n_params: int = field(default=2, init=False)
+
+    def __post_init__(self) -> None:
+        if self.outward not in (1, -1):
+            raise ModelError("surface outward must be +1 or -1")
+        for key, c in self.coefficients.items():
+            if len(key) != 2 or min(key) < 0 or not np.isfinite(c):
+                raise ModelError(f"polynomial surface: bad term {key!r}: {c!r}")
+
+    def height(self, x: float, z: float, dx: int = 0, dz: int = 0) -> float:
+        total = 0.0
+        for (i, j), c in self.coefficients.items():
+            if i < dx or j < dz:
+                continue
+            fi = np.prod(np.arange(i - dx + 1, i + 1)) if dx else 1.0
+            fj = np.prod(np.arange(j - dz + 1, j + 1)) if dz else 1.0
+            total += c * fi * fj * x ** (i - dx) * z ** (j - dz)
+        return float(total)
+
+    def evaluate(self, s: FloatArray) -> SurfaceEval:
+        x, z = float(s[0]), float(s[1])
+        h = self.height
+        return _from_height(h(x, z), h(x, z, 1, 0), h(x, z, 0, 1), h(x, z, 2, 0), h(x, z, 1, 1), h(x, z, 0, 2), x, z)
+
+
+@dataclass(frozen=True, slots=True)
+class PlaneSurface:
+    """The plane y = 0 of the surface frame (normal +y, outward by default)."""
+
+    outward: int = 1
+    n_params: int = field(default=2, init=False)
+
+    def evaluate(self, s: FloatArray) -> SurfaceEval:
+        return _from_height(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(s[0]), float(s[1]))
+
+
+@dataclass(frozen=True, slots=True)
+class SphereSurface:
+    """Sphere of ``radius`` [m] centred at the surface-frame origin, as the explicit cap
+    y = cap * sqrt(R^2 - x^2 - z^2) (cap = -1: the lower cap, e.g. a femoral condyle resting on
+    a plateau). Valid away from the cap's rim; the outward normal points away from the centre."""
+
+    radius: float
+    cap: int = -1
+    n_params: int = field(default=2, init=False)
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.radius) or self.radius <= 0:
+            raise ModelError(f"sphere radius must be positive, got {self.radius!r}")
+        if self.cap not in (1, -1):
+            raise ModelError("sphere cap must be +1 (upper) or -1 (lower)")
+
+    @property
+    def outward(self) -> int:
+        return self.cap
+
+    def evaluate(self, s: FloatArray) -> SurfaceEval:
+        x, z = float(s[0]), float(s[1])
+        R2 = self.radius ** 2
+        w2 = R2 - x * x - z * z
+        if w2 <= 1e-12 * R2:
+            raise ModelError(f"sphere contact parameters ({x:.4g}, {z:.4g}) are off the cap of radius {self.radius}")
+        w = np.sqrt(w2)
+        c = float(self.cap)
+        f = c * w
+        fx, fz = -c * x / w, -c * z / w
+        fxx = -c * (w2 + x * x) / w ** 3
+        fzz = -c * (w2 + z * z) / w ** 3
+        fxz = -c * x * z / w ** 3
+        return _from_height(f, fx, fz, fxx, fxz, fzz, x, z)
+
+
+@dataclass(frozen=True, slots=True)
+class PolynomialCurve:
+    """Planar curve y = sum_i c_i x^i [m] in the x-y plane of the surface frame (the plane of
+    motion); ``coefficients[i]`` is c_i. Seed 000's 2D femur (quartic) and tibia (quadratic)."""
+
+    coefficients: tuple[float, ...]
+    outward: int = 1
+    n_params: int = field(default=1, init=False)
+
+    def __post_init__(self) -> None:
+        if self.outward not in (1, -1):
+            raise ModelError("curve outward must be +1 or -1")
+        if not all(np.isfinite(c) for c in self.coefficients):
+            raise ModelError("curve coefficients must be finite")
+
+    def evaluate(self, s: FloatArray) -> SurfaceEval:
+        x = float(s[0])
+        c = np.polynomial.Polynomial(self.coefficients)
+        f, f1, f2 = float(c(x)), float(c.deriv(1)(x)), float(c.deriv(2)(x)) if len(self.coefficients) > 2 else 0.0
+        r = np.array([x, f, 0.0])
+        dr = np.array([[1.0], [f1], [0.0]])
+        ddr = np.zeros((3, 1, 1))
+        ddr[1, 0, 0] = f2
+        nu = np.array([-f1, 1.0, 0.0])
+        dnu = np.array([[-f2], [0.0], [0.0]])
+        return SurfaceEval(r, dr, ddr, nu, dnu)
+
+
+def principal_curvatures(ev: SurfaceEval, outward: int) -> tuple[FloatArray, FloatArray]:
+    """Principal curvatures (k,) [1/m] and directions (3, k) (unit tangents, surface frame) at
+    an evaluated point, signed positive where the surface bends away from its outward normal
+    (convex, centre of curvature inside the body: centre = point - n_out / kappa)."""
+    k = ev.dr.shape[1]
+    n = ev.nu / np.linalg.norm(ev.nu)
+    n_out = outward * n
+    if k == 1:
+        t = ev.dr[:, 0]
+        speed = np.linalg.norm(t)
+        kappa = -float(ev.ddr[:, 0, 0] @ n_out) / speed ** 2
+        return np.array([kappa]), (t / speed)[:, None]
+    I = ev.dr.T @ ev.dr
+    II = np.einsum("i,ijk->jk", -n_out, ev.ddr)
+    w, V = np.linalg.eig(np.linalg.solve(I, II))
+    w, V = np.real(w), np.real(V)
+    dirs = ev.dr @ V
+    dirs = dirs / np.linalg.norm(dirs, axis=0)
+    if abs(w[0] - w[1]) < 1e-9 * max(1.0, abs(w[0])):          # umbilic: any orthonormal pair
+        t1 = dirs[:, 0]
+        dirs = np.column_stack([t1, np.cross(n, t1)])
+    elif abs(dirs[:, 0] @ dirs[:, 1]) > 1e-9:
+        dirs[:, 1] = np.cross(n, dirs[:, 0])
+    return w, dirs
+
+
+__all__ = ["SurfaceEval", "PolynomialSurface", "PlaneSurface", "SphereSurface", "PolynomialCurve",
+           "principal_curvatures"]
