@@ -22,3 +22,8 @@ from .forces import (BlankevoortLaw, BodyTorque, CrowninshieldLaw, JointDamper, 
                      PointForce, PointSpring, QuadraticLaw)
 from .loads import evaluate_loads
 from .compiled import configuration_from_body_poses
+from .model import HigherPair
+from .surfaces import PlaneSurface, PolynomialCurve, PolynomialSurface, SphereSurface, principal_curvatures
+from .equivalent import equivalent_linkage
+from .constraints import contact_parameters
+from .analysis.statics import ContactForce

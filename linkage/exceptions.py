@@ -37,6 +37,10 @@ class DeckError(ModelError):
         self.source = source
 
 
+class SurfaceDomainError(ModelError):
+    """Contact parameters outside the domain of a surface (e.g. off the cap of a sphere)."""
+
+
 class DataError(ArthroError, ValueError):
     """Bad numerical input data: NaN, wrong shape, unknown column, unreadable file."""
 
@@ -70,7 +74,7 @@ class ConvergenceWarning(UserWarning):
 
 
 __all__ = [
-    "ArthroError", "ModelError", "TopologyError", "DeckError", "DataError", "ConvergenceError",
+    "ArthroError", "ModelError", "TopologyError", "DeckError", "DataError", "SurfaceDomainError", "ConvergenceError",
     "ClosureError", "SingularConfigurationError", "InfeasibleDistributionError",
     "SolverNotFoundError", "ConvergenceWarning",
 ]

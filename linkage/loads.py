@@ -62,16 +62,25 @@ def joint_dual_wrench(model: Model, q: FloatArray, joint: str, f: FloatArray) ->
     return np.concatenate([F, M])
 
 
-def _add(store: dict[str, FloatArray], body: str, F: FloatArray, point: FloatArray, M: FloatArray | None = None) -> None:
+def _cross3(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _add(store: dict[str, FloatArray] | None, body: str, F: FloatArray, point: FloatArray,
+         M: FloatArray | None = None) -> None:
+    if store is None:
+        return
     w = store.setdefault(body, np.zeros(6))
     w[:3] += F
-    w[3:] += np.cross(point, F) + (0.0 if M is None else M)
+    w[3:] += _cross3(point, F) + (0.0 if M is None else M)
 
 
 def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
-                   elements: Sequence[Any] | None = None, gravity: bool = True) -> LoadEvaluation:
+                   elements: Sequence[Any] | None = None, gravity: bool = True,
+                   wrenches: bool = True) -> LoadEvaluation:
     """Generalised applied forces and potential energy of ``elements`` (default: the linkage's)
-    and gravity at (q, v) (v = 0 if omitted: dampers then give nothing)."""
+    and gravity at (q, v) (v = 0 if omitted: dampers then give nothing). ``wrenches=False``
+    skips the per-body wrenches (only Q and the potential are then filled)."""
     q = model.check_configuration(q)
     nv = model.nv
     vv = np.zeros(nv) if v is None else model.check_velocity(v)
@@ -79,18 +88,22 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
     Q = np.zeros(nv)
     V = 0.0
     states: list[ElementState] = []
-    bw: dict[str, FloatArray] = {}
+    bw: dict[str, FloatArray] | None = {} if wrenches else None
     jw: dict[str, FloatArray] = {}
     conservative = True
-    points = {p.name: p for p in model.linkage.points}
-    needed = sorted({n for e in elems for n in _points_of(e)})
-    frames = [model.frame_of_point(n) for n in needed]
-    body_names = sorted({e.body for e in elems if isinstance(e, BodyTorque)})
-    frames += [model.body_frames[b] for b in body_names]
+    plan = model.cache.get("loads_plan") if elements is None else None
+    if plan is None:
+        needed = sorted({n for e in elems for n in _points_of(e)})
+        body_names = sorted({e.body for e in elems if isinstance(e, BodyTorque)})
+        frames = [model.frame_of_point(n) for n in needed] + [model.body_frames[b] for b in body_names]
+        plan = ({p.name: p for p in model.linkage.points}, frames,
+                {n: k for k, n in enumerate(needed)}, {b: len(needed) + k for k, b in enumerate(body_names)},
+                {e.name: e.law() for e in elems if isinstance(e, PointSpring)})
+        if elements is None:
+            model.cache["loads_plan"] = plan
+    points, frames, idx, bidx, spring_laws = plan
     if frames:
         P, _, J = model.tree.frame_jacobians(q, frames)
-        idx = {n: k for k, n in enumerate(needed)}
-        bidx = {b: len(needed) + k for k, b in enumerate(body_names)}
     for e in elems:
         if isinstance(e, (PointSpring, Ligament, PointDamper)):
             ia, ib = idx[e.point_a], idx[e.point_b]
@@ -105,7 +118,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                 T, E = e.damping_Ns_per_m * L_dot, 0.0
                 conservative = False
             else:
-                law = e.law() if isinstance(e, PointSpring) else e.law
+                law = spring_laws[e.name] if isinstance(e, PointSpring) else e.law
                 T, E = law.force(L), law.energy(L)
                 if isinstance(law, BlankevoortLaw) and law.damping_Ns > 0:
                     T += law.damping_force(L, L_dot)
@@ -175,7 +188,8 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                 conservative = False
             Q += D.T @ f
             V += E
-            jw[e.joint] = jw.get(e.joint, np.zeros(6)) + joint_dual_wrench(model, q, e.joint, f)
+            if wrenches:
+                jw[e.joint] = jw.get(e.joint, np.zeros(6)) + joint_dual_wrench(model, q, e.joint, f)
             kind = {JointSpring: "joint_spring", JointDamper: "joint_damper", JointForce: "joint_force"}[type(e)]
             states.append(ElementState(e.name, kind, tuple(float(t) for t in f), None, False, float(E)))
         else:
@@ -186,13 +200,14 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
             tau_g, _ = model.tree.rnea(q, np.zeros(nv), np.zeros(nv), [])
             Q -= tau_g
             V += model.tree.potential_energy(q)
-            poses = body_poses(model, q)
-            for b in model.linkage.bodies:
-                if b.mass is None or b.is_ground:
-                    continue
-                R, p = poses[b.name]
-                _add(bw, b.name, b.mass * g, R @ b.com + p)
-    return LoadEvaluation(Q, float(V), states, bw, jw, conservative)
+            if wrenches:
+                poses = body_poses(model, q)
+                for b in model.linkage.bodies:
+                    if b.mass is None or b.is_ground:
+                        continue
+                    R, p = poses[b.name]
+                    _add(bw, b.name, b.mass * g, R @ b.com + p)
+    return LoadEvaluation(Q, float(V), states, bw or {}, jw, conservative)
 
 
 def _points_of(e: Any) -> list[str]:

@@ -15,7 +15,7 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import ModelError
+from .exceptions import ModelError, SurfaceDomainError
 
 FloatArray = NDArray[np.float64]
 
@@ -109,7 +109,7 @@ class SphereSurface:
         R2 = self.radius ** 2
         w2 = R2 - x * x - z * z
         if w2 <= 1e-12 * R2:
-            raise ModelError(f"sphere contact parameters ({x:.4g}, {z:.4g}) are off the cap of radius {self.radius}")
+            raise SurfaceDomainError(f"sphere contact parameters ({x:.4g}, {z:.4g}) are off the cap of radius {self.radius}")
         w = np.sqrt(w2)
         c = float(self.cap)
         f = c * w

@@ -769,6 +769,10 @@ def _kkt(sc: _Scaled, z: NDArray[np.float64], at_lo: NDArray[np.bool_], at_hi: N
                 at_lo=at_lo, at_hi=at_hi, act=act)
 
 
+#: Largest Newton step of the active-set refinement, in normalised stress units [-].
+_NEWTON_STEP_MAX: Final = 1.0
+
+
 def _newton_active_set(sc: _Scaled, z0: NDArray[np.float64], at_lo: NDArray[np.bool_],
                        at_hi: NDArray[np.bool_], act: NDArray[np.bool_], opts: DistributionOptions,
                        max_passes: int = 8, newton_iter: int = 30
@@ -808,14 +812,24 @@ def _newton_active_set(sc: _Scaled, z0: NDArray[np.float64], at_lo: NDArray[np.b
             K[:nf, nf:] = Cf.T
             K[nf:, :nf] = Cf
             rhs = -np.concatenate([rd, rp])
+            if not (np.all(np.isfinite(K)) and np.all(np.isfinite(rhs))):
+                return z0, None, steps              # diverged: let the QP path take over
             try:
                 sol = np.linalg.solve(K, rhs)
                 if not np.all(np.isfinite(sol)):
                     raise np.linalg.LinAlgError
             except np.linalg.LinAlgError:
                 sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
-            z[free] += sol[:nf]
-            lam += sol[nf:]
+            # Damped step. A free variable at x ~ 0 has a cubic Hessian 6x ~ 0, so the full
+            # Newton step can be ~1/1e-12: undamped, the iterate then overflowed (grad ~ x^2),
+            # and nothing clipped it when the variable had no upper bound (+inf, e.g. the
+            # patellar ligament) - the "SVD did not converge" crash. Cap the step at
+            # _NEWTON_STEP_MAX in normalised stress (1 = 100 N/cm^2): the equality residual
+            # still falls by the same fraction, and the cubic's Newton steps shrink as x grows.
+            big = float(np.max(np.abs(sol[:nf]), initial=0.0))
+            t = 1.0 if big <= _NEWTON_STEP_MAX else _NEWTON_STEP_MAX / big
+            z[free] += t * sol[:nf]
+            lam += t * sol[nf:]
         if not converged:
             z0 = z
         # add / drop

@@ -67,7 +67,7 @@ __all__ = [
     "KneeVariant", "LimbModel", "LimbPose", "KneeKinematics", "build_limb_model",
     "knee_kinematics", "patella_position", "patellar_ratio", "thesis_rotation_matrix",
     "grood_suntay_angles", "limb_pose", "muscle_lengths", "ligament_forces",
-    "COORDINATES", "THETA_CRITICAL_RAD",
+    "COORDINATES", "THETA_CRITICAL_RAD", "ROLLING_FRACTION", "joint_configuration",
 ]
 
 KneeVariant = Literal["hinge", "moving_contact"]
@@ -86,6 +86,9 @@ THETA_CRITICAL_RAD: Final = math.acos(PATELLA_OFFSET_M / PATELLA_RADIUS_M)
 # match with the tibial centre of mass at (-29.9, -177.3) mm from the epicondyle midpoint;
 # reconstructed from the Table 4/5 slack lengths (project note knee_parameters.md section 1.3).
 TIBIAL_CONTACT_FULL_EXTENSION_M: Final = 0.0079
+#: Tibial arc length per femoral arc length of the contact path (Fig. 5 replacement): 1/4,
+#: i.e. one part rolling to three parts sliding; see the module docstring, "Knee frames".
+ROLLING_FRACTION: Final = 0.25
 # Flexion range over which the rolling path is tabulated [rad]
 _KNEE_GRID: Final = np.deg2rad(np.arange(-5.0, 65.0 + 1e-9, 0.5))
 _MUSCLE_SEGMENTS: Final = ("pelvis", "femur", "tibia", "foot", "patella")
@@ -193,9 +196,15 @@ class KneeKinematics:
         t(theta): tibia-body origin in the femoral knee frame minus its extension position [m]
         (the planar-joint translation; zero for the hinge).
     femoral_contact_m, tibial_contact_m : ndarray, shape (m, 2)
-        Contact point on the femur (femoral knee frame) and on the tibia (tibia body frame) [m].
+        Contact point on the femur (thesis femoral surface frame, i.e. relative to
+        ``femoral_origin_m``) and on the tibia (tibia body frame) [m].
     d0_m : ndarray, shape (2,)
-        Tibial surface / ligament frame origin in the tibia body frame [m] (R0 at extension).
+        Tibial surface / ligament frame origin in the tibia body frame [m]
+        (``femoral_origin_m + R0(0)``).
+    femoral_origin_m : ndarray, shape (2,)
+        Thesis femoral surface / ligament frame origin relative to K, femoral axes [m].
+    rolling_fraction : float
+        Tibial arc per femoral arc of the contact path [-] (0 for the hinge: unused).
     """
 
     variant: str
@@ -204,6 +213,8 @@ class KneeKinematics:
     femoral_contact_m: FloatArray
     tibial_contact_m: FloatArray
     d0_m: FloatArray
+    femoral_origin_m: FloatArray = field(default_factory=lambda: _freeze(np.zeros(2)))
+    rolling_fraction: float = 1.0
     _splines: tuple[CubicSpline, ...] = field(repr=False, compare=False, default=())
 
     def _check(self, theta: float) -> None:
@@ -234,7 +245,8 @@ class KneeKinematics:
 
 def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None, *,
                     tibial_contact_extension_m: float = TIBIAL_CONTACT_FULL_EXTENSION_M,
-                    rolling_fraction: float = 1.0) -> KneeKinematics:
+                    rolling_fraction: float = ROLLING_FRACTION,
+                    femoral_origin_m: ArrayLike = (0.0, 0.0)) -> KneeKinematics:
     """Contact path of the knee (seed 004 eqs 6-11) on a flexion grid of -5..65 deg.
 
     Femoral profile (eq 7) in the femoral knee frame: ``(x, -f(x))`` (f is measured distally);
@@ -253,7 +265,12 @@ def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None,
         u_c at full extension.
     rolling_fraction : float [-]
         Arc length on the tibia per arc length on the femur (1: pure rolling, 0: the tibial
-        contact stays put and the femur slides).
+        contact stays put and the femur slides). Default :data:`ROLLING_FRACTION`.
+    femoral_origin_m : array_like, shape (2,) [m]
+        Origin of the thesis's femoral surface / ligament frame relative to the knee centre K
+        (femoral axes x anterior, y proximal); the hinge turns about K itself. Default (0, 0):
+        the two coincide, as the thesis's text says (see :func:`build_limb_model` for why the
+        model does not use that).
 
     Returns
     -------
@@ -277,7 +294,9 @@ def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None,
         x0 = brentq(lambda x: float(pv(x, fd)) - slope0, -0.045, 0.0)
     except ValueError as e:
         raise ModelError("no full-extension contact on the femoral profile") from e
-    d0 = np.array([x0, -float(pv(x0, f))]) - np.array([u0, float(pv(u0, g))])
+    r0 = np.array([x0, -float(pv(x0, f))]) - np.array([u0, float(pv(u0, g))])   # R0(0), eq 8
+    e = np.asarray(femoral_origin_m, dtype=float).reshape(2)
+    d0 = e + r0               # tibial surface frame origin in the tibia body frame (origin K)
     th = _KNEE_GRID
     m = th.size
     trans = np.zeros((m, 2))
@@ -286,7 +305,7 @@ def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None,
     if variant == "hinge":
         for k, t in enumerate(th):
             R = _rot_z(-t)[:2, :2]
-            fc[k] = R @ np.array([u0, float(pv(u0, g))]) + R @ d0   # rotates about K
+            fc[k] = R @ (np.array([u0, float(pv(u0, g))]) + d0) - e   # turns about K
             tc[k] = d0 + np.array([u0, float(pv(u0, g))])
     else:
         # parametrise by the femoral contact x_c: rolling gives u_c (equal arc lengths), eq 11
@@ -313,13 +332,13 @@ def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None,
             xc, uc = sol[k]
             sf = np.array([xc, -float(pv(xc, f))])
             st = np.array([uc, float(pv(uc, g))])
-            d = sf - R @ st
-            trans[k] = d - R @ d0
+            d = sf - R @ st                       # R0(theta), eq 8 (thesis femoral frame)
+            trans[k] = e + d - R @ d0
             fc[k] = sf
             tc[k] = d0 + st
     splines = tuple(CubicSpline(th, col) for col in (trans[:, 0], trans[:, 1], tc[:, 0], tc[:, 1]))
     return KneeKinematics(variant, _freeze(th), _freeze(trans), _freeze(fc), _freeze(tc),
-                          _freeze(d0), splines)
+                          _freeze(d0), _freeze(e), float(rolling_fraction), splines)
 
 
 # --------------------------------------------------------------------------------------------
@@ -478,8 +497,13 @@ def build_limb_model(variant: KneeVariant = "moving_contact") -> LimbModel:
     ModelError
         Unknown variant; DataError if a package table is malformed.
     """
-    knee = knee_kinematics(variant)
     tab = _read_subject()
+    # thesis frames on the subject (module docstring, "Knee frames"): the tibial surface /
+    # ligament frame sits at the subject's tibial centre of mass, which fixes the femoral one
+    r0 = knee_kinematics("hinge").d0_m                  # R0 at full extension, eq 8
+    com_t = tab[("com_m", "tibia_r")]
+    e_F = np.array([com_t[0], com_t[1]]) - r0
+    knee = knee_kinematics(variant, femoral_origin_m=e_F)
     H = tab[("location_m", "hip_r")]
     s_f = float(tab[("scale", "femur_r")][0])
     K = np.array([_lerp_knots(tab, "translation1") * s_f, _lerp_knots(tab, "translation2") * s_f, 0.0])
@@ -548,8 +572,11 @@ def build_limb_model(variant: KneeVariant = "moving_contact") -> LimbModel:
     # ligament frames: X anterior, Y lateral, Z proximal -> body (x, y, z) = (X, Z, Y)
     perm = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
     d0 = np.array([knee.d0_m[0], knee.d0_m[1], 0.0])
-    lf = K + ligs.p_F_m @ perm.T
+    lf = K + np.array([e_F[0], e_F[1], 0.0]) + ligs.p_F_m @ perm.T
     lt = d0 + ligs.p_T_m @ perm.T
+    # eq 5: l0 = l_j / (1 + e_j) with l_j the model's own full-extension length (the thesis's
+    # procedure); agrees with the printed Table 5 l0 to 0.6 mm (test_ligament_lengths_table5)
+    slack = np.linalg.norm(lf - (K + lt), axis=1) / (1.0 + ligs.strain_full_extension)
 
     b = linkage.LinkageBuilder(f"schutte_right_limb_{variant}")
     b.add_body("ground", ground=True)
@@ -599,7 +626,7 @@ def build_limb_model(variant: KneeVariant = "moving_contact") -> LimbModel:
         origin_segment=tuple(muscles.origin_segment), insertion_segment=tuple(muscles.insertion_segment),
         p_origin_m=_freeze(po), p_insertion_m=_freeze(pi), pcsa_m2=_freeze(areas),
         ligament_keys=tuple(ligs.keys), lig_femur_m=_freeze(lf), lig_tibia_m=_freeze(lt),
-        lig_stiffness_N=_freeze(ligs.stiffness_N), lig_slack_m=_freeze(ligs.slack_length_m),
+        lig_stiffness_N=_freeze(ligs.stiffness_N), lig_slack_m=_freeze(slack),
         scale_factors_m={k: subject.value(k) for k in subject.keys}, surfaces=load_joint_surfaces())
 
 

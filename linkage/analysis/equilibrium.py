@@ -25,11 +25,12 @@ class EquilibriumOptions:
     """force_tol: convergence on the reduced generalised force [N | N m] (scaled by the largest
     applied generalised force); max_iter: Newton iterations (IMP ZERO(EQUILIB) default 25);
     trust_radius: initial largest step in unit-free tangent coordinates; fd_step: step of the
-    finite-difference reduced stiffness; stability_tol: relative eigenvalue tolerance."""
+    finite-difference reduced stiffness (forward differences: relative error ~1e-6, which is
+    also the accuracy of the returned stiffness); stability_tol: relative eigenvalue tolerance."""
 
     force_tol: float = 1e-9
     max_iter: int = 50
-    trust_radius: float = 0.2
+    trust_radius: float = 1.0
     fd_step: float = 1e-6
     stability_tol: float = 1e-8
     closure: ClosureOptions = field(default_factory=lambda: ClosureOptions(tol=1e-12))
@@ -101,7 +102,7 @@ def _free_basis(model: Model, q: FloatArray, names: list[str]) -> tuple[FloatArr
 
 def _lagrangian_gradient(model: Model, q: FloatArray, lam: FloatArray, tau: FloatArray, names: list[str]) -> FloatArray:
     """-(Q + Phi_q^T lam + D^T tau) at q with the multipliers held."""
-    Q = evaluate_loads(model, q).Q
+    Q = evaluate_loads(model, q, wrenches=False).Q
     _, J = residual_and_jacobian(model, q)
     g = Q + J.T @ lam
     if names:
@@ -109,13 +110,14 @@ def _lagrangian_gradient(model: Model, q: FloatArray, lam: FloatArray, tau: Floa
     return -g
 
 
-def reduced_stiffness(model: Model, q: FloatArray, names: list[str], N: FloatArray, h: float = 1e-6
-                      ) -> tuple[FloatArray, FloatArray]:
+def reduced_stiffness(model: Model, q: FloatArray, names: list[str], N: FloatArray, h: float = 1e-6,
+                      scheme: str = "central") -> tuple[FloatArray, FloatArray]:
     """Reduced stiffness K_r = N^T (d^2 L / dq^2) N (f, f) of the Lagrangian
-    L = V - lambda . Phi - tau . (x - x_held) on the admissible directions N, by central
-    differences of its gradient (multipliers from the least-squares balance at q); also the
-    reduced generalised force N^T Q (f,)."""
-    loads = evaluate_loads(model, q)
+    L = V - lambda . Phi - tau . (x - x_held) on the admissible directions N, by central (or, with
+    ``scheme="forward"``, forward: half the cost, relative error ~1e-6) differences of its
+    gradient (multipliers from the least-squares balance at q); also the reduced generalised
+    force N^T Q (f,)."""
+    loads = evaluate_loads(model, q, wrenches=False)
     _, J = residual_and_jacobian(model, q)
     D = joint_variable_rows(model, q, names)[1] if names else np.zeros((0, model.nv))
     A = np.hstack([J.T, D.T])
@@ -123,10 +125,14 @@ def reduced_stiffness(model: Model, q: FloatArray, names: list[str], N: FloatArr
     lam, tau = x[:J.shape[0]], x[J.shape[0]:]
     f = N.shape[1]
     HN = np.zeros((model.nv, f))
+    g0 = -(loads.Q + J.T @ lam + (D.T @ tau if names else 0.0)) if scheme == "forward" else None
     for j in range(f):
         gp = _lagrangian_gradient(model, model.integrate(q, h * N[:, j]), lam, tau, names)
-        gm = _lagrangian_gradient(model, model.integrate(q, -h * N[:, j]), lam, tau, names)
-        HN[:, j] = (gp - gm) / (2.0 * h)
+        if g0 is not None:
+            HN[:, j] = (gp - g0) / h
+        else:
+            gm = _lagrangian_gradient(model, model.integrate(q, -h * N[:, j]), lam, tau, names)
+            HN[:, j] = (gp - gm) / (2.0 * h)
     K = N.T @ HN
     return 0.5 * (K + K.T), N.T @ loads.Q
 
@@ -166,7 +172,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     it = 0
     status = SolverStatus.MAX_ITER
     msg = ""
-    loads = evaluate_loads(model, q)
+    loads = evaluate_loads(model, q, wrenches=False)
     force_scale = max(1.0, float(np.max(np.abs(loads.Q))))
     while True:
         N, _, _ = _free_basis(model, q, names)
@@ -174,7 +180,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             status, msg = SolverStatus.CONVERGED, "no free coordinate: the linkage is held rigid"
             K, g = np.zeros((0, 0)), np.zeros(0)
             break
-        K, g = reduced_stiffness(model, q, names, N, opts.fd_step)
+        K, g = reduced_stiffness(model, q, names, N, opts.fd_step, scheme="forward")
         gnorm = float(np.max(np.abs(g)))
         if gnorm <= opts.force_tol * force_scale:
             status, msg = SolverStatus.CONVERGED, "converged"
@@ -193,7 +199,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             y_try = y * min(1.0, radius / step_len) if step_len > 0 else y
             trial = close_loops(model, model.integrate(q, N @ y_try), held, opts.closure)
             if trial.converged:
-                lt = evaluate_loads(model, trial.q)
+                lt = evaluate_loads(model, trial.q, wrenches=False)
                 if loads.conservative:
                     better = lt.potential <= loads.potential + 1e-12 * max(1.0, abs(loads.potential))
                 else:

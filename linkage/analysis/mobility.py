@@ -21,9 +21,10 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class TopologyResult:
-    """links L (ground included), joints J, loops lambda = J - L + 1, each loop as its ordered
-    joints (fundamental cycle of the breadth-first spanning tree, from the branching body down
-    one side, the cut joint, and back up the other side)."""
+    """links L (ground included), joints J (higher pairs included), loops lambda = J - L + 1,
+    each loop as its ordered joints (fundamental cycle of the breadth-first spanning tree, from
+    the branching body down one side, the cut joint or higher pair, and back up the other side).
+    Higher pairs are never tree edges."""
 
     links: int
     joints: int
@@ -39,10 +40,10 @@ class TopologyResult:
 def topology(model: Model) -> TopologyResult:
     """Topology of the compiled linkage (no numerics)."""
     L = len(model.linkage.bodies)
-    J = len(model.linkage.joints)
+    J = len(model.linkage.joints) + len(model.linkage.higher_pairs)
     return TopologyResult(L, J, J - L + 1, tuple(lp.joints for lp in model.loops),
                           tuple(lp.bodies for lp in model.loops),
-                          tuple(r.name for r in model.cut_records),
+                          tuple(r.name for r in model.cut_records) + tuple(p.name for p in model.pair_records),
                           tuple(r.name for r in model.records if r.is_tree),
                           model.linkage.ground.name)
 
@@ -141,6 +142,15 @@ def _plane_normal(model: Model, q: FloatArray, tol: float = 1e-9) -> FloatArray 
             continue
         else:
             return None
+    for pr in model.pair_records:
+        if not pr.pair.planar:
+            return None
+        _, Rf = model.tree.frame_poses(q, [pr.frame1, pr.frame2])
+        for zc in (Rf[0][:, 2], Rf[1][:, 2]):          # the curves' planes
+            if normal is None:
+                normal = zc
+            elif np.linalg.norm(np.cross(normal, zc)) > tol:
+                return None
     if normal is None:
         return None
     for r, zj in zip(model.records, z):
@@ -150,8 +160,9 @@ def _plane_normal(model: Model, q: FloatArray, tol: float = 1e-9) -> FloatArray 
 
 
 def _planar_dofs(model: Model) -> list[int]:
-    return [{JointType.REVOLUTE: 1, JointType.PRISMATIC: 1, JointType.PLANAR: 3, JointType.RIGID: 0}[r.type]
-            for r in model.records]
+    """Freedoms in the plane: revolute and prismatic 1, planar 3, rigid 0, curve contact 2."""
+    return ([{JointType.REVOLUTE: 1, JointType.PRISMATIC: 1, JointType.PLANAR: 3, JointType.RIGID: 0}[r.type]
+             for r in model.records] + [2] * len(model.pair_records))
 
 
 def _idle_bodies(model: Model, q: FloatArray, tol: float = 1e-9) -> list[str]:
@@ -238,7 +249,7 @@ def mobility(model: Model, q: FloatArray | None = None, options: MobilityOptions
             reached.append(model.nv - r2)
         finite = max(reached) if reached else 0
     normal = _plane_normal(model, q)
-    dofs = [r.type.dof for r in model.records]
+    dofs = [r.type.dof for r in model.records] + [5] * len(model.pair_records)   # a higher pair removes 1
     planar_count = (grubler_kutzbach(len(model.linkage.bodies), _planar_dofs(model), springs=opts.springs, planar=True)
                     if normal is not None else None)
     idle = _idle_bodies(model, q)

@@ -56,8 +56,8 @@ def _reduced_damping(model: Model, q: FloatArray, N: FloatArray, h: float = 1e-3
     f = N.shape[1]
     C = np.zeros((model.nv, f))
     for j in range(f):
-        Qp = evaluate_loads(model, q, h * N[:, j]).Q
-        Qm = evaluate_loads(model, q, -h * N[:, j]).Q
+        Qp = evaluate_loads(model, q, h * N[:, j], wrenches=False).Q
+        Qm = evaluate_loads(model, q, -h * N[:, j], wrenches=False).Q
         C[:, j] = -(Qp - Qm) / (2.0 * h)
     Cr = N.T @ C
     return 0.5 * (Cr + Cr.T)

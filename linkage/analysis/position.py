@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from ..compiled import Model
 from ..constraints import joint_values, loop_of_row, scaled
-from ..exceptions import ClosureError, ModelError
+from ..exceptions import ClosureError, ModelError, SurfaceDomainError
 from ..results import SolverStatus, freeze_arrays
 from ._common import column_scale, driver_rows, normalise_inputs, stacked
 
@@ -110,7 +110,11 @@ def _newton_full(model: Model, q: FloatArray, names: list[str], targets: FloatAr
         accepted = False
         while step >= opts.min_step:
             q_try = model.integrate(q, step * dx * col_s)
-            F_t, JF_t, Fs_t, JFs_t = stacked(model, q_try, names, targets)
+            try:
+                F_t, JF_t, Fs_t, JFs_t = stacked(model, q_try, names, targets)
+            except SurfaceDomainError:
+                step *= 0.5          # the step left a contact surface's domain: shorten it
+                continue
             norm_t = float(np.max(np.abs(Fs_t)))
             if norm_t < (1.0 - 1e-4 * step) * norm or norm_t <= opts.tol:
                 accepted = True

@@ -41,6 +41,23 @@ class JointReaction:
 
 
 @dataclass(frozen=True, slots=True)
+class ContactForce:
+    """Force [N] of body 1 on body 2 at a higher pair (world axes) at ``point`` [m]:
+    ``normal`` its component along body 1's outward normal (positive: compressive),
+    ``tangential`` the magnitude of the rest (zero for frictionless contact), ``compressive``."""
+
+    force: tuple[float, float, float]
+    point: tuple[float, float, float]
+    normal: float
+    tangential: float
+    compressive: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"force": list(self.force), "point": list(self.point), "normal": self.normal,
+                "tangential": self.tangential, "compressive": self.compressive}
+
+
+@dataclass(frozen=True, slots=True)
 class StaticForcesResult:
     """Static force analysis at one configuration.
 
@@ -64,6 +81,7 @@ class StaticForcesResult:
     body_residual: float
     iterations: int = 1
     message: str = ""
+    contacts: Mapping[str, ContactForce] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         freeze_arrays(self, "q", "multipliers")
@@ -93,6 +111,7 @@ class StaticForcesResult:
                                   "length": e.length, "slack": e.slack} for e in self.elements},
             "residual": self.residual, "rank": self.rank, "indeterminate": self.indeterminate,
             "redundant_constraints": list(self.redundant), "body_residual": self.body_residual,
+            "contacts": {n: c.as_dict() for n, c in self.contacts.items()},
             "message": self.message,
         }
 
@@ -137,7 +156,40 @@ def constraint_row_wrenches(model: Model, q: FloatArray) -> tuple[FloatArray, Fl
         w1 = np.concatenate([-z1, np.cross(z1, d) - rec.joint.pitch * ang])
         w2 = np.concatenate([z1, rec.joint.pitch * ang])
         put(row, k, w1, w2)
+    for pr in model.pair_records:
+        g = _pair_geometry(model, q, pr)
+        row = pr.row_offset
+        if pr.pair.planar:
+            for axis in (g["x1"], g["y1"]):
+                W1[row] = np.concatenate([axis, np.cross(g["P1"], axis) + np.cross(axis, g["P1"] - g["P2"])])
+                W2[row] = np.concatenate([-axis, -np.cross(g["P2"], axis)])
+                row += 1
+        else:
+            for c in range(3):
+                e = np.zeros(3)
+                e[c] = 1.0
+                W1[row] = np.concatenate([e, np.cross(g["P1"], e)])
+                W2[row] = np.concatenate([-e, -np.cross(g["P2"], e)])
+                row += 1
+        for t2 in g["T2"].T:
+            n = np.cross(g["nu1"], t2)
+            W1[row] = np.concatenate([np.zeros(3), n])
+            W2[row] = np.concatenate([np.zeros(3), -n])
+            row += 1
     return W1, W2
+
+
+def _pair_geometry(model: Model, q: FloatArray, pr: Any) -> dict[str, FloatArray]:
+    """World contact points, normal and tangents of a higher pair at q."""
+    hp = pr.pair
+    k = int(hp.surface1.n_params)
+    e1 = hp.surface1.evaluate(q[pr.iq:pr.iq + k])
+    e2 = hp.surface2.evaluate(q[pr.iq + k:pr.iq + 2 * k])
+    p, R = model.tree.frame_poses(q, [pr.frame1, pr.frame2])
+    nu1 = R[0] @ e1.nu
+    return {"P1": R[0] @ e1.r + p[0], "P2": R[1] @ e2.r + p[1], "nu1": nu1, "T2": R[1] @ e2.dr,
+            "x1": R[0][:, 0], "y1": R[0][:, 1],
+            "n_out": hp.surface1.outward * nu1 / np.linalg.norm(nu1)}
 
 
 def _subtrees(model: Model) -> dict[str, set[str]]:
@@ -209,6 +261,16 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
     nx = m + k
     cut_rows = {r.name: (r.row_offset, r.row_offset + r.type.constraint_rows) for r in model.cut_records}
     pairs: dict[str, tuple[FloatArray, FloatArray, FloatArray]] = {}
+    # (name, body1, body2) of every connection whose wrench pair enters sub-tree balances
+    connections = [(r.name, r.joint.body1, r.joint.body2) for r in model.records]
+    for pr in model.pair_records:
+        lo, hi = pr.row_offset, pr.row_offset + pr.pair.n_rows
+        C2 = np.zeros((6, nx))
+        C1 = np.zeros((6, nx))
+        C2[:, lo:hi] = W2r[lo:hi].T
+        C1[:, lo:hi] = W1r[lo:hi].T
+        pairs[pr.name] = (np.zeros(6), C2, C1)
+        connections.append((pr.name, pr.pair.body1, pr.pair.body2))
     for rec in model.records:
         W0 = loads.joint_wrenches.get(rec.name, np.zeros(6)).copy()
         C2 = np.zeros((6, nx))
@@ -243,14 +305,14 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
         sub = subtree[rec.name]
         S0 = sum((body_ext[bn] for bn in sub), np.zeros(6))
         SC = np.zeros((6, nx))
-        for other in model.records:
-            if other.name == rec.name:
+        for other, b1, b2 in connections:
+            if other == rec.name:
                 continue
-            W0, C2, C1 = pairs[other.name]
-            if other.joint.body2 in sub:
+            W0, C2, C1 = pairs[other]
+            if b2 in sub:
                 S0 = S0 + W0
                 SC += C2
-            if other.joint.body1 in sub:
+            if b1 in sub:
                 S0 = S0 - W0
                 SC += C1
         # the parent -> child wrench balances the rest of the sub-tree; child = body 2 unless reversed
@@ -291,6 +353,18 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
         for rec in model.cut_records:
             rows = np.nonzero(involved[rec.row_offset:rec.row_offset + rec.type.constraint_rows])[0]
             redundant += [f"{rec.name}[{int(r)}]" for r in rows]
+        for pr in model.pair_records:
+            rows = np.nonzero(involved[pr.row_offset:pr.row_offset + pr.pair.n_rows])[0]
+            redundant += [f"{pr.name}[{int(r)}]" for r in rows]
+    contacts: dict[str, ContactForce] = {}
+    for pr in model.pair_records:
+        W0, C2, _ = pairs[pr.name]
+        F = (W0 + C2 @ x)[:3]
+        g = _pair_geometry(model, q, pr)
+        N = float(F @ g["n_out"])
+        Ft = float(np.linalg.norm(F - N * g["n_out"]))
+        contacts[pr.name] = ContactForce(tuple(float(f) for f in F), tuple(float(c) for c in g["P1"]),  # type: ignore[arg-type]
+                                         N, Ft, N >= 0.0)
     # balance of every body with the reported (full) wrenches
     body_res = 0.0
     for body in model.linkage.bodies:
@@ -304,6 +378,12 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
                 total += W
             if rec.joint.body1 == body.name:
                 total -= W     # action and reaction (exact at closure)
+        for pr in model.pair_records:
+            W0, C2, C1 = pairs[pr.name]
+            if pr.pair.body2 == body.name:
+                total += W0 + C2 @ x
+            if pr.pair.body1 == body.name:
+                total += -W0 + C1 @ x
         body_res = max(body_res, float(np.max(np.abs(total))))
     status = SolverStatus.CONVERGED
     msg = "static equilibrium solved"
@@ -314,11 +394,14 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
                f"{model.nv - rank} free coordinate(s))")
     elif redundant:
         msg = f"statically indeterminate: redundant constraint rows {redundant}"
+    tensile = [n for n, c in contacts.items() if not c.compressive]
+    if tensile and status is SolverStatus.CONVERGED:
+        msg += f"; contact(s) {tensile} would pull (tensile normal force): they should open"
     return StaticForcesResult(q, status, input_forces, reactions, tuple(loads.elements), lam, residual,
-                              rank, indeterminate, tuple(redundant), body_res, 1, msg)
+                              rank, indeterminate, tuple(redundant), body_res, 1, msg, contacts)
 
 
-__all__ = ["JointReaction", "StaticForcesResult", "static_forces", "constraint_row_wrenches"]
+__all__ = ["JointReaction", "ContactForce", "StaticForcesResult", "static_forces", "constraint_row_wrenches"]
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,154 @@
+"""Higher pairs (point contact of surfaces / planar curves) and IMP's equivalent linkage."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import linkage as lk
+from linkage.equivalent import equivalent_linkage
+from linkage.surfaces import PlaneSurface, PolynomialCurve, PolynomialSurface, SphereSurface, principal_curvatures
+
+from fd import fd_jacobian, fd_second_along
+
+
+def ball_on_plateau(plateau=None, radius=0.05):
+    """An arm on two revolutes (z then x) at the origin carries a sphere that touches a curved
+    plateau fixed to ground (the seed 002 condyle-on-plateau shape): 1 DOF."""
+    b = lk.LinkageBuilder("ball_on_plateau")
+    b.add_body("g", ground=True)
+    b.add_body("yoke")
+    b.add_body("arm", mass=1.5, com=(0.1, -0.1, 0.02), inertia=[0.01, 0.02, 0.015])
+    b.add_joint("Rz", "revolute", "g", "yoke", origin=(0, 0, 0), axis=(0, 0, 1), input=True)
+    b.add_joint("Rx", "revolute", "yoke", "arm", origin=(0, 0, 0), axis=(1, 0, 0))
+    surface = plateau or PolynomialSurface({(0, 0): -0.3, (2, 0): 0.5, (0, 2): 0.3, (1, 1): 0.2, (1, 0): 0.1})
+    b.add_higher_pair("contact", "arm", SphereSurface(radius, cap=-1), "g", surface,
+                      frame1=lk.Pose(np.eye(3), np.array([0.2, -0.2, 0.05])), params1=(0.0, 0.0),
+                      params2=(0.2, 0.05))
+    b.add_point("tip", "arm", (0.25, -0.2, 0.0))
+    b.add_element(lk.PointForce("push", "tip", 3.0, direction=(0.3, -1.0, 0.2)))
+    b.set_gravity((0.0, -9.81, 0.0))
+    return b.build()
+
+
+def cam_follower():
+    """Planar cam (quartic profile, input) and pivoted follower (parabolic profile): 1 DOF."""
+    b = lk.LinkageBuilder("cam")
+    b.add_body("g", ground=True)
+    b.add_body("cam", mass=0.5, inertia=[1e-3, 1e-3, 2e-3])
+    b.add_body("follower", mass=0.3, com=(0.2, 0.05, 0.0), inertia=[1e-3, 1e-3, 1e-3])
+    b.add_joint("Rc", "revolute", "g", "cam", origin=(0, 0, 0), axis=(0, 0, 1), input=True)
+    b.add_joint("Rf", "revolute", "g", "follower", origin=(0.2, 0.1, 0), axis=(0, 0, 1))
+    b.add_higher_pair("profile", "cam", PolynomialCurve((0.05, 0.1, -2.0, 0.0, -30.0)), "follower",
+                      PolynomialCurve((0.0, 0.0, 3.0), outward=-1),
+                      frame2=lk.Pose(lk.spatial.rot_z(np.pi), np.array([0.0, 0.05, 0.0])))
+    b.add_element(lk.JointSpring("return", "Rf", (2.0,), (0.3,)))
+    b.set_gravity((0.0, -9.81, 0.0))
+    return b.build()
+
+
+@pytest.mark.parametrize("build", [ball_on_plateau, cam_follower], ids=["surfaces", "planar_curves"])
+def test_higher_pair_rows_match_finite_differences(build, rng):
+    model = build().compile()
+    q0 = lk.close_loops(model).raise_if_failed().q
+    for _ in range(3):
+        q = model.integrate(q0, 0.003 * rng.standard_normal(model.nv))
+        v = rng.standard_normal(model.nv)
+        J = lk.constraint_jacobian(model, q)
+        np.testing.assert_allclose(J, fd_jacobian(lambda x: lk.constraint_residual(model, x), model, q, h=1e-7),
+                                   atol=2e-7)
+        gamma = lk.constraint_drift(model, q, v)
+        gamma_fd = fd_second_along(lambda x: lk.constraint_residual(model, x), model, q, v, h=5e-5)
+        np.testing.assert_allclose(gamma, gamma_fd, atol=1e-5 * max(1.0, np.abs(gamma).max()))
+
+
+def test_mobility_counts_with_higher_pairs():
+    ball = ball_on_plateau().compile()
+    mob = lk.mobility(ball, lk.close_loops(ball).q)
+    assert (mob.joints, mob.loops, mob.grubler_spatial, mob.mobility) == (3, 1, 1, 1)
+    cam = cam_follower().compile()
+    mob = lk.mobility(cam, lk.close_loops(cam).q)
+    assert (mob.grubler_planar, mob.mobility) == (1, 1)
+
+
+def test_contact_force_is_normal_and_compressive_and_does_no_work():
+    model = ball_on_plateau().compile()
+    q = lk.close_loops(model).raise_if_failed().q
+    res = lk.static_forces(model, q, ["Rz"]).raise_if_failed()
+    c = res.contacts["contact"]
+    assert c.compressive and c.normal > 1.0
+    assert c.tangential < 1e-9 * c.normal
+    assert res.body_residual < 1e-10
+    v = lk.velocity(model, q, {"Rz": 1.0}).v
+    assert abs(res.input_forces["Rz"][0] + lk.evaluate_loads(model, q).Q @ v) < 1e-10
+
+
+def test_a_pulling_contact_is_flagged():
+    b = lk.LinkageBuilder.from_linkage(ball_on_plateau())
+    b.add_point("tip2", "arm", (0.2, -0.2, 0.05))
+    b.add_element(lk.PointForce("lift", "tip2", 80.0, direction=(0.0, 1.0, 0.0)))
+    model = b.build().compile()
+    res = lk.static_forces(model, lk.close_loops(model).q, ["Rz"])
+    assert not res.contacts["contact"].compressive and "would pull" in res.message
+
+
+@pytest.mark.parametrize("build,inp,other", [(ball_on_plateau, "Rz", "Rx"), (cam_follower, "Rc", "Rf")],
+                         ids=["surfaces", "planar_curves"])
+def test_equivalent_linkage_matches_the_higher_pair(build, inp, other):
+    """Seed 003 Figs 4-6: at each configuration the equivalent linkage has the same joint
+    velocities, accelerations and static input force as the higher-pair model."""
+    model = build().compile()
+    q0 = lk.close_loops(model).raise_if_failed().q
+    th0 = lk.joint_values(model, q0)[inp][0]
+    q = q0
+    for dth in (0.0, -0.04, -0.08):
+        q = lk.close_loops(model, q, inputs={inp: th0 + dth}).raise_if_failed().q
+        eq_linkage, q_eq = equivalent_linkage(model, q, model.pair_records[0].name)
+        eq = eq_linkage.compile()
+        assert np.abs(lk.constraint_residual(eq, q_eq)).max() < 1e-12
+        assert lk.mobility(eq, q_eq).mobility == 1
+        v1, v2 = lk.velocity(model, q, {inp: 1.3}), lk.velocity(eq, q_eq, {inp: 1.3})
+        assert v1.joint_rates[other][0] == pytest.approx(v2.joint_rates[other][0], rel=1e-9)
+        a1 = lk.acceleration(model, q, v1.v, {inp: 0.4})
+        a2 = lk.acceleration(eq, q_eq, v2.v, {inp: 0.4})
+        assert a1.joint_accelerations[other][0] == pytest.approx(a2.joint_accelerations[other][0], rel=1e-6)
+        s1, s2 = lk.static_forces(model, q, [inp]), lk.static_forces(eq, q_eq, [inp])
+        assert s1.input_forces[inp][0] == pytest.approx(s2.input_forces[inp][0], rel=1e-9)
+
+
+def test_equivalent_linkage_of_a_flat_plateau_uses_slides():
+    model = ball_on_plateau(plateau=None).compile()
+    b = lk.LinkageBuilder.from_linkage(ball_on_plateau())
+    b.remove_higher_pair("contact")
+    b.add_higher_pair("contact", "arm", SphereSurface(0.05, cap=-1), "g", PlaneSurface(),
+                      frame1=lk.Pose(np.eye(3), np.array([0.2, -0.2, 0.05])),
+                      frame2=lk.Pose(np.eye(3), np.array([0.0, -0.26, 0.0])), params2=(0.2, 0.05))
+    model = b.build().compile()
+    q = lk.close_loops(model).raise_if_failed().q
+    eq_linkage, q_eq = equivalent_linkage(model, q, "contact")
+    kinds = [j.type.value for j in eq_linkage.joints if j.name.startswith("contact_J")]
+    assert kinds == ["revolute", "revolute", "revolute", "prismatic", "prismatic"]
+    eq = eq_linkage.compile()
+    v1, v2 = lk.velocity(model, q, {"Rz": 1.0}), lk.velocity(eq, q_eq, {"Rz": 1.0})
+    assert v1.joint_rates["Rx"][0] == pytest.approx(v2.joint_rates["Rx"][0], rel=1e-9)
+
+
+def test_principal_curvatures_of_a_sphere_and_a_saddle():
+    ev = SphereSurface(0.04, cap=-1).evaluate(np.array([0.01, -0.005]))
+    k, _ = principal_curvatures(ev, -1)
+    np.testing.assert_allclose(k, [25.0, 25.0], rtol=1e-10)       # convex: 1/R
+    saddle = PolynomialSurface({(2, 0): 1.0, (0, 2): -2.0})
+    k, d = principal_curvatures(saddle.evaluate(np.zeros(2)), 1)
+    np.testing.assert_allclose(sorted(k), [-2.0, 4.0], rtol=1e-12)  # -f_xx, -f_zz w.r.t. +y outward
+    assert abs(d[:, 0] @ d[:, 1]) < 1e-12
+
+
+def test_bad_higher_pairs():
+    b = lk.LinkageBuilder("x")
+    b.add_body("g", ground=True)
+    b.add_body("a")
+    with pytest.raises(lk.ModelError, match="cannot touch a planar curve"):
+        b.add_higher_pair("h", "a", SphereSurface(0.1), "g", PolynomialCurve((0.0,)))
+    with pytest.raises(lk.ModelError, match="unknown body 'zz'"):
+        b.add_higher_pair("h", "zz", SphereSurface(0.1), "g", PlaneSurface())
+    with pytest.raises(lk.ModelError, match="radius must be positive"):
+        SphereSurface(-0.1)
