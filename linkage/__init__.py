@@ -27,3 +27,8 @@ from .surfaces import PlaneSurface, PolynomialCurve, PolynomialSurface, SphereSu
 from .equivalent import equivalent_linkage
 from .constraints import contact_parameters
 from .analysis.statics import ContactForce
+from .analysis import (ContactEvent, ImpactResult, Impulse, SimulationOptions, SimulationResult,
+                       coordinate_names, impact, simulate)
+from .timeloads import (DecayingSinePulse, HalfSinePulse, RectangularPulse, TabulatedLoad, TimeForce,
+                        TimeJointForce)
+from .constraints import contact_gaps

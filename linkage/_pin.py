@@ -137,6 +137,16 @@ class PinTree:
         out = np.array(pin.difference(self.model, q0[:nq], q1[:nq]))
         return np.concatenate([out, q1[nq:] - q0[nq:]]) if self.n_extra else out
 
+    def dintegrate_dv(self, q: FloatArray, dv: FloatArray) -> FloatArray:
+        """d(q (+) dv)/d(dv) (nv, nv) in tangent coordinates (identity on the extra coordinates)."""
+        nq, nv = self._nqp, self._nvp
+        D = np.array(pin.dIntegrate(self.model, q[:nq], dv[:nv], pin.ArgumentPosition.ARG1)).reshape(nv, nv)
+        if not self.n_extra:
+            return D
+        full = np.eye(self.nv)
+        full[:nv, :nv] = D
+        return full
+
     def normalize(self, q: FloatArray) -> FloatArray:
         nq = self._nqp
         out = np.array(pin.normalize(self.model, np.array(q[:nq], dtype=float)))

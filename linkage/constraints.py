@@ -201,10 +201,17 @@ def _row_plan(model: Model) -> _RowPlan:
     return plan
 
 
-def _pair_rows(model: Model, q: FloatArray, need_J: bool) -> tuple[FloatArray, FloatArray | None]:
+def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[str] = frozenset()
+               ) -> tuple[FloatArray, FloatArray | None]:
     """Rows of every higher pair (order of ``model.pair_records``): surfaces: P1 - P2 (3),
     nu1 . t2_x, nu1 . t2_z; planar curves: (P1 - P2) . x1, (P1 - P2) . y1, nu1 . t2. Contact
-    parameters are the Euclidean coordinates at ``rec.iq`` (q) / ``rec.iv`` (v)."""
+    parameters are the Euclidean coordinates at ``rec.iq`` (q) / ``rec.iv`` (v).
+
+    A pair named in ``released`` (an open unilateral contact) keeps only the rows that fix its
+    contact parameters without constraining the bodies: the tangential components
+    (P1 - P2) . t2 and the colinearity rows, so that the gap (P1 - P2) . n2 is free."""
+    if released:
+        return _pair_rows_released(model, q, need_J, released)
     recs = model.pair_records
     frames: list[int] = []
     for r in recs:
@@ -269,6 +276,106 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool) -> tuple[FloatArray, F
                 jac[row, c2] += (R2 @ e2.ddr[:, a, :]).T @ nu1
             row += 1
     return res, jac
+
+
+def pair_row_count(model: Model, released: frozenset[str] = frozenset()) -> int:
+    return sum((r.pair.n_rows - 1) if r.name in released else r.pair.n_rows for r in model.pair_records)
+
+
+def _pair_rows_released(model: Model, q: FloatArray, need_J: bool, released: frozenset[str]
+                        ) -> tuple[FloatArray, FloatArray | None]:
+    engaged_res, engaged_jac = _pair_rows(model, q, need_J)
+    out_r: list[float] = []
+    out_J: list[FloatArray] = []
+    row = 0
+    frames: list[int] = []
+    for r in model.pair_records:
+        frames += [r.frame1, r.frame2]
+    if need_J:
+        p, R, J = model.tree.frame_jacobians(q, frames)
+    else:
+        p, R = model.tree.frame_poses(q, frames)
+    for k, rec in enumerate(model.pair_records):
+        n = rec.pair.n_rows
+        if rec.name not in released:
+            out_r.extend(engaged_res[row:row + n])
+            if need_J:
+                assert engaged_jac is not None
+                out_J.extend(engaged_jac[row:row + n])
+            row += n
+            continue
+        hp = rec.pair
+        k1 = int(hp.surface1.n_params)
+        e1 = hp.surface1.evaluate(q[rec.iq:rec.iq + k1])
+        e2 = hp.surface2.evaluate(q[rec.iq + k1:rec.iq + 2 * k1])
+        R1, R2, o1, o2 = R[2 * k], R[2 * k + 1], p[2 * k], p[2 * k + 1]
+        P1, P2 = R1 @ e1.r + o1, R2 @ e2.r + o2
+        d = P1 - P2
+        c1 = slice(rec.iv, rec.iv + k1)
+        c2 = slice(rec.iv + k1, rec.iv + 2 * k1)
+        for a in range(k1):
+            w = R2 @ e2.dr[:, a]
+            out_r.append(float(d @ w))
+            if need_J:
+                J1, J2 = J[2 * k], J[2 * k + 1]
+                JP1 = J1[:3] - _skew(P1 - o1) @ J1[3:]
+                JP2 = J2[:3] - _skew(P2 - o2) @ J2[3:]
+                jrow = w @ (JP1 - JP2) + np.cross(w, d) @ J2[3:]
+                jrow[c1] += w @ (R1 @ e1.dr)
+                jrow[c2] += -w @ (R2 @ e2.dr) + d @ (R2 @ e2.ddr[:, a, :])
+                out_J.append(jrow)
+        # colinearity rows: the last k1 rows of the engaged block
+        out_r.extend(engaged_res[row + n - k1:row + n])
+        if need_J:
+            assert engaged_jac is not None
+            out_J.extend(engaged_jac[row + n - k1:row + n])
+        row += n
+    return np.array(out_r), (np.array(out_J).reshape(len(out_r), model.nv) if need_J else None)
+
+
+def contact_gaps(model: Model, q: FloatArray) -> dict[str, float]:
+    """Signed normal gap [m] of every higher pair: (P1 - P2) . n2_out (positive: apart)."""
+    out = {}
+    for rec in model.pair_records:
+        hp = rec.pair
+        k1 = int(hp.surface1.n_params)
+        e1 = hp.surface1.evaluate(q[rec.iq:rec.iq + k1])
+        e2 = hp.surface2.evaluate(q[rec.iq + k1:rec.iq + 2 * k1])
+        p, R = model.tree.frame_poses(q, [rec.frame1, rec.frame2])
+        n2 = hp.surface2.outward * (R[1] @ e2.nu) / np.linalg.norm(e2.nu)
+        out[rec.name] = float((R[0] @ e1.r + p[0] - R[1] @ e2.r - p[1]) @ n2)
+    return out
+
+
+def constraints_with_modes(model: Model, q: FloatArray, v: FloatArray | None,
+                           released: frozenset[str] = frozenset()
+                           ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """Phi, Phi_q and (if v is given) gamma with the unilateral pairs in ``released`` open."""
+    if not released:
+        r, J, g = _evaluate(model, q, True, v)
+        assert J is not None
+        return r, J, g
+    m_cut = sum(r.type.constraint_rows for r in model.cut_records)
+    if m_cut:
+        r_c, J_c, g_c = _evaluate_cuts(model, q, True, v, m_cut)
+    else:
+        r_c, J_c, g_c = np.zeros(0), np.zeros((0, model.nv)), (np.zeros(0) if v is not None else None)
+    r_p, J_p = _pair_rows(model, q, True, released)
+    assert J_c is not None and J_p is not None
+    gam = None
+    if v is not None:
+        L = model.length_scale
+        col_s = np.where(model.col_is_length, L, 1.0)
+        vs = float(np.max(np.abs(v / col_s))) if v.size else 0.0
+        if vs == 0.0:
+            g_p = np.zeros(r_p.size)
+        else:
+            h = 1e-5 / vs
+            Jp = _pair_rows(model, model.integrate(q, h * v), True, released)[1]
+            Jm = _pair_rows(model, model.integrate(q, -h * v), True, released)[1]
+            g_p = (Jp - Jm) @ v / (2.0 * h)  # type: ignore[operator]
+        gam = np.concatenate([g_c, g_p])  # type: ignore[list-item]
+    return np.concatenate([r_c, r_p]), np.vstack([J_c, J_p]), gam
 
 
 def _skew(v: FloatArray) -> FloatArray:
@@ -509,7 +616,7 @@ def scaled(model: Model, residual: FloatArray | None = None, jacobian: FloatArra
 
 __all__ = ["constraint_residual", "constraint_jacobian", "constraint_drift", "residual_and_jacobian",
            "joint_values", "joint_variable_rows", "loop_of_row", "scaled", "point_positions", "body_poses",
-           "contact_parameters"]
+           "contact_parameters", "contact_gaps", "constraints_with_modes"]
 
 
 def point_positions(model: Model, q: FloatArray, names: Sequence[str] | None = None) -> dict[str, FloatArray]:

@@ -15,6 +15,7 @@ from .exceptions import ModelError
 from .forces import (BlankevoortLaw, BodyTorque, JointDamper, JointForce, JointSpring, Ligament,
                      PointDamper, PointForce, PointSpring)
 from .joints import joint_variables
+from .timeloads import TimeForce, TimeJointForce
 
 FloatArray = NDArray[np.float64]
 
@@ -77,10 +78,12 @@ def _add(store: dict[str, FloatArray] | None, body: str, F: FloatArray, point: F
 
 def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                    elements: Sequence[Any] | None = None, gravity: bool = True,
-                   wrenches: bool = True) -> LoadEvaluation:
+                   wrenches: bool = True, t: float = 0.0) -> LoadEvaluation:
     """Generalised applied forces and potential energy of ``elements`` (default: the linkage's)
     and gravity at (q, v) (v = 0 if omitted: dampers then give nothing). ``wrenches=False``
-    skips the per-body wrenches (only Q and the potential are then filled)."""
+    skips the per-body wrenches (only Q and the potential are then filled). Time-dependent
+    loads (:mod:`linkage.timeloads`) are evaluated at time ``t`` [s] and make the set
+    non-conservative."""
     q = model.check_configuration(q)
     nv = model.nv
     vv = np.zeros(nv) if v is None else model.check_velocity(v)
@@ -103,7 +106,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
             model.cache["loads_plan"] = plan
     points, frames, idx, bidx, spring_laws = plan
     if frames:
-        P, _, J = model.tree.frame_jacobians(q, frames)
+        P, R_pts, J = model.tree.frame_jacobians(q, frames)
     for e in elems:
         if isinstance(e, (PointSpring, Ligament, PointDamper)):
             ia, ib = idx[e.point_a], idx[e.point_b]
@@ -159,6 +162,28 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
             _add(bw, e.body, np.zeros(3), np.zeros(3), M)
             conservative = False   # a constant torque on a body that turns in 3D has no potential
             states.append(ElementState(e.name, "torque", float(e.magnitude_Nm)))
+        elif isinstance(e, TimeForce):
+            ip = idx[e.point]
+            u = np.asarray(e.direction, dtype=float)
+            u = u / np.linalg.norm(u)
+            if e.frame == "body":
+                u = R_pts[ip] @ u
+            F = float(e.waveform(t)) * u
+            Q += J[ip, :3].T @ F
+            _add(bw, points[e.point].body, F, P[ip])
+            conservative = False
+            states.append(ElementState(e.name, "time_force", float(e.waveform(t))))
+        elif isinstance(e, TimeJointForce):
+            _, D, _ = joint_variable_rows(model, q, [e.joint])
+            f = np.zeros(D.shape[0])
+            if not 0 <= e.index < f.size:
+                raise ModelError(f"time joint force {e.name!r}: joint {e.joint!r} has {f.size} variables")
+            f[e.index] = float(e.waveform(t))
+            Q += D.T @ f
+            if wrenches:
+                jw[e.joint] = jw.get(e.joint, np.zeros(6)) + joint_dual_wrench(model, q, e.joint, f)
+            conservative = False
+            states.append(ElementState(e.name, "time_joint_force", tuple(float(x) for x in f)))
         elif isinstance(e, (JointSpring, JointDamper, JointForce)):
             x, D, is_angle = joint_variable_rows(model, q, [e.joint])
             n = len(x)
@@ -215,6 +240,8 @@ def _points_of(e: Any) -> list[str]:
         return [e.point_a, e.point_b]
     if isinstance(e, PointForce):
         return [e.point] + list(e.along or ())
+    if isinstance(e, TimeForce):
+        return [e.point]
     if isinstance(e, BodyTorque):
         return list(e.along or ())
     return []

@@ -11,7 +11,7 @@ import sys
 from typing import Any
 
 from .distribution import CRITERIA
-from .loads import CASES, run_gait_loads
+from .loads import CASES, DEFAULT_CASE, run_all_cases, run_gait_loads
 
 __all__ = ["register", "gait_loads"]
 
@@ -27,6 +27,8 @@ def _progress(done: int, total: int) -> None:
 
 def gait_loads(args: argparse.Namespace) -> int:
     """Handler of ``gait loads``; returns the exit code (0 all frames converged, 1 otherwise)."""
+    if args.case == "all":
+        return _all_cases(args)
     res = run_gait_loads(trial=args.trial, case=args.case, criterion=args.criterion,
                          solver=args.solver, out_dir=args.out,
                          progress=None if args.quiet else _progress)
@@ -48,6 +50,26 @@ def gait_loads(args: argparse.Namespace) -> int:
     return 0 if not bad else 1
 
 
+def _all_cases(args: argparse.Namespace) -> int:
+    allr = run_all_cases(trial=args.trial, criterion=args.criterion, solver=args.solver,
+                         out_dir=args.out, progress=None if args.quiet else _progress)
+    summ = allr.summary()
+    if args.json:
+        json.dump(allr.as_dict(), sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        for c, d in summ.items():
+            print(f"case {c:>3s} ({CASES[c].description}): {d['converged']}/{d['frames']} converged, "
+                  f"{d['infeasible']} infeasible, {d['failed']} failed; "
+                  f"{1e3 * d['time_per_frame_s']:.1f} ms per frame")
+        if allr.figure:
+            print(f"wrote {allr.figure}")
+    bad = {c: d["frames"] - d["converged"] for c, d in summ.items() if d["converged"] < d["frames"]}
+    if bad:
+        print(f"gait loads: frames that did not converge per case: {bad}", file=sys.stderr)
+    return 0 if not bad else 1
+
+
 def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     """Add ``gait`` (with ``loads``) to the ``arthrolab`` command."""
     gait = subparsers.add_parser("gait", help="gait analyses of the lower limb (seed 004)")
@@ -55,7 +77,8 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
     p = sub.add_parser("loads", help="muscle, ligament and contact loads over the stance")
     p.add_argument("--trial", default="default",
                    help="'default' (bundled OpenSim subject01) or a directory with *ik*.mot and *grf*.mot")
-    p.add_argument("--case", default="I", choices=list(CASES), help="model variant of the thesis")
+    p.add_argument("--case", default=DEFAULT_CASE, choices=[*CASES, "all"],
+                   help="model variant of the thesis, or 'all' (six cases and a side-by-side figure)")
     p.add_argument("--criterion", default="cubic_stress", choices=list(CRITERIA))
     p.add_argument("--solver", default="osqp", help="qpsolvers backend (osqp, daqp, proxqp, ...)")
     p.add_argument("--out", default=None, help="directory for CSV, .sto and figures")

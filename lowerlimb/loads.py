@@ -51,7 +51,7 @@ from .model import (LimbModel, LimbPose, build_limb_model, ligament_forces, limb
                     patellar_ratio)
 
 __all__ = ["CASES", "CaseSpec", "FrameProblem", "GaitLoadsResult", "build_frame_problems",
-           "run_gait_loads", "write_csv", "write_sto", "plot_muscle_forces", "plot_cases",
+           "run_gait_loads", "run_all_cases", "AllCasesResult", "DEFAULT_CASE", "write_csv", "write_sto", "plot_muscle_forces", "plot_cases",
            "QUADRICEPS", "FIGURE_MUSCLES"]
 
 FloatArray = NDArray[np.float64]
@@ -92,6 +92,13 @@ CASES: Final[Mapping[str, CaseSpec]] = {
     "VI": CaseSpec("VI", "moving_contact", False, (0, 1, 2), 0.01,
                    "three-dimensional model, moments satisfied to 99 %, no ligaments"),
 }
+
+
+#: Default of :func:`run_gait_loads` (and of ``arthrolab demo``): case III, the hinge, is the
+#: variant that converges on every frame of the bundled walking stance. The moving-contact
+#: cases (I, II, IV, VI) are infeasible on most walking frames under the thesis's 10 % shear
+#: limit (eq 36; see :func:`run_gait_loads`), so they cannot be the default of a demo.
+DEFAULT_CASE: Final = "III"
 
 
 def _case(name: str) -> CaseSpec:
@@ -375,7 +382,7 @@ def _load_trial(trial: str | os.PathLike[str] | GaitTrial) -> GaitTrial:
                      body_mass_kg=ref.body_mass_kg, height_m=ref.height_m, source=str(p))
 
 
-def run_gait_loads(trial: str | os.PathLike[str] | GaitTrial = "default", case: str = "I",
+def run_gait_loads(trial: str | os.PathLike[str] | GaitTrial = "default", case: str = DEFAULT_CASE,
                    criterion: str = "cubic_stress", solver: str = "osqp",
                    out_dir: str | os.PathLike[str] | None = None,
                    progress: Callable[[int, int], None] | None = None, *,
@@ -389,7 +396,12 @@ def run_gait_loads(trial: str | os.PathLike[str] | GaitTrial = "default", case: 
         The bundled OpenSim subject01 stance, or a directory with one ``*ik*.mot``
         (gait2392/2354 coordinates) and one ``*grf*.mot`` (right-foot columns).
     case : str
-        ``"I"`` .. ``"VI"`` (:data:`CASES`).
+        ``"I"`` .. ``"VI"`` (:data:`CASES`). Default :data:`DEFAULT_CASE` (``"III"``, the
+        hinge): it is the case that converges on all 47 frames of the bundled walking stance.
+        On that stance the moving-contact cases are infeasible on most frames, because no
+        muscle forces inside 0 <= f/A <= 100 N/cm^2 keep the knee contact shear within 10 %
+        of the contact force (eq 36) while meeting the three knee moments; such frames are
+        returned with status ``infeasible`` and the violated rows, never relaxed silently.
     criterion : str
         A name of :data:`lowerlimb.distribution.CRITERIA`.
     solver : str
@@ -474,6 +486,101 @@ def run_gait_loads(trial: str | os.PathLike[str] | GaitTrial = "default", case: 
     return dataclasses.replace(res, files=tuple(str(f) for f in files))
 
 
+@dataclass(frozen=True)
+class AllCasesResult:
+    """The six thesis cases on one trial (:func:`run_all_cases`).
+
+    Attributes
+    ----------
+    results : mapping of case name to GaitLoadsResult
+    figure : str
+        Path of the side-by-side figure, or "" when no ``out_dir`` was given.
+    status : SolverStatus
+        CONVERGED when every frame of every case converged.
+    """
+
+    results: Mapping[str, GaitLoadsResult]
+    figure: str
+    status: SolverStatus
+
+    def summary(self) -> dict[str, dict[str, Any]]:
+        """Per case: frames converged / infeasible / other, and the peak forces [N] of the
+        main muscles over the converged frames (JSON-ready)."""
+        out: dict[str, dict[str, Any]] = {}
+        for c, r in self.results.items():
+            st = np.array(r.frame_status)
+            ok = st == "converged"
+            peaks = {m: (float(np.max(r.force(m)[ok])) if ok.any() else None)
+                     for m in (*FIGURE_MUSCLES, PATELLAR_LIGAMENT)}
+            out[c] = {"frames": int(st.size), "converged": int(ok.sum()),
+                      "infeasible": int(np.sum(st == SolverStatus.INFEASIBLE.value)),
+                      "failed": int(np.sum(~ok & (st != SolverStatus.INFEASIBLE.value))),
+                      "peak_force_N": peaks, "time_per_frame_s": r.time_per_frame_s}
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``status``, ``figure``, ``summary`` and every case's :meth:`as_dict`."""
+        return {"status": self.status.value, "figure": self.figure, "summary": self.summary(),
+                "cases": {c: r.as_dict() for c, r in self.results.items()}}
+
+
+def run_all_cases(trial: str | os.PathLike[str] | GaitTrial = "default",
+                  criterion: str = "cubic_stress", solver: str = "osqp",
+                  out_dir: str | os.PathLike[str] | None = None,
+                  progress: Callable[[int, int], None] | None = None, *,
+                  cases: Sequence[str] = tuple(CASES), options: DistributionOptions | None = None,
+                  shear_ratio: float = 0.1) -> AllCasesResult:
+    """Run the thesis's cases on one trial and draw them side by side (seed 004, Table 7).
+
+    Parameters
+    ----------
+    trial, criterion, solver, options, shear_ratio
+        As :func:`run_gait_loads`.
+    out_dir : path, optional
+        If given, each case writes its CSV / .sto (no per-case figure) and the side-by-side
+        figure ``muscle_forces_all_cases.png`` is written here.
+    progress : callable (done, total) -> None, optional
+        Called with the cumulative frame count over all cases.
+    cases : sequence of str
+        Default all six.
+
+    Returns
+    -------
+    AllCasesResult
+        Frames that did not converge are kept with their status (and are left out of the
+        figure's curves, which show gaps there).
+
+    Raises
+    ------
+    ModelError, DataError, SolverNotFoundError
+        Bad case, trial, criterion or solver.
+    """
+    for c in cases:
+        _case(c)
+    tr = _load_trial(trial)
+    results: dict[str, GaitLoadsResult] = {}
+    done = 0
+    for c in cases:
+        base = done
+
+        def cb(k: int, n: int, _b: int = base) -> None:
+            if progress is not None:
+                progress(_b + k, _b + n)
+
+        results[c] = run_gait_loads(tr, case=c, criterion=criterion, solver=solver, out_dir=out_dir,
+                                    progress=cb, options=options, shear_ratio=shear_ratio,
+                                    figures=False)
+        done += results[c].time_s.size
+    fig = ""
+    if out_dir is not None:
+        fig = str(plot_cases(results, Path(out_dir) / "muscle_forces_all_cases.png"))
+    ok = all(r.status is SolverStatus.CONVERGED for r in results.values())
+    return AllCasesResult(results=results, figure=fig,
+                          status=SolverStatus.CONVERGED if ok else SolverStatus.INFEASIBLE
+                          if any(SolverStatus.INFEASIBLE.value in r.frame_status for r in results.values())
+                          else SolverStatus.MAX_ITER)
+
+
 # --------------------------------------------------------------------------------------------
 # writers and figures
 # --------------------------------------------------------------------------------------------
@@ -548,7 +655,9 @@ def plot_muscle_forces(res: GaitLoadsResult, path: str | os.PathLike[str],
 
 def plot_cases(results: Mapping[str, GaitLoadsResult], path: str | os.PathLike[str],
                muscles: Sequence[str] = FIGURE_MUSCLES) -> Path:
-    """Muscle forces of several cases on common axes (one panel per muscle); PNG (Agg)."""
+    """Muscle forces of several cases on common axes (one panel per muscle, one line per
+    case, like the columns of Table 7 over the whole stance); frames that did not converge are
+    gaps, and the legend gives each case's converged-frame count. PNG (Agg)."""
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
@@ -559,11 +668,17 @@ def plot_cases(results: Mapping[str, GaitLoadsResult], path: str | os.PathLike[s
     for k, mname in enumerate(muscles):
         ax = fig.add_subplot(rows, cols, k + 1)
         for case, res in results.items():
-            ax.plot(_stance_pct(res), res.force(mname), label=case)
+            y = np.where(np.array(res.frame_status) == "converged", res.force(mname), np.nan)
+            n_ok = int(np.sum(np.isfinite(y)))
+            ax.plot(_stance_pct(res), y, marker=".", markersize=3,
+                    label=f"{case} ({n_ok}/{y.size})")
         ax.set_title(mname.replace("_", " "), fontsize=9)
         ax.tick_params(labelsize=7)
         if k == 0:
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=6)
+        ax.set_xlabel("stance [%]", fontsize=8)
+        ax.set_ylabel("force [N]", fontsize=8)
+    fig.suptitle("seed 004 cases side by side (converged frames / all frames)", fontsize=10)
     p = Path(path)
     fig.savefig(p, dpi=90)
     return p

@@ -18,3 +18,9 @@ from .statics import (JointReaction, StaticForcesResult, TensionOnlyResult, Tens
 __all__ += ["EquilibriumOptions", "EquilibriumResult", "equilibrium", "reduced_stiffness", "ModesResult",
             "natural_frequencies", "JointReaction", "StaticForcesResult", "TensionOnlyResult",
             "TensionOnlyStep", "link_tension", "static_forces", "tension_only_static_forces"]
+from .impact import ImpactResult, Impulse, impact  # noqa: E402
+from .simulate import (ContactEvent, SimulationOptions, SimulationResult, coordinate_names,  # noqa: E402
+                       simulate)
+
+__all__ += ["ImpactResult", "Impulse", "impact", "ContactEvent", "SimulationOptions", "SimulationResult",
+            "coordinate_names", "simulate"]

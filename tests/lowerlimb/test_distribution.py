@@ -377,3 +377,26 @@ def test_results_are_frozen_and_inputs_untouched():
         res.objective = 0.0  # type: ignore[misc]
     assert res.solve_time_s > 0 and res.iterations >= 1
     assert all(lbl.startswith(("lower:", "upper:")) for lbl in res.active_set)
+
+
+def test_infinite_upper_bound_is_no_bound_on_warm_started_gait_frames():
+    """Regression: the active-set Newton took undamped steps (cubic Hessian ~0 at f = 0) and
+    overflowed ("SVD did not converge"); +inf bounds left nothing to clip it. Now +inf is
+    simply no upper bound, on real moving-contact frames with warm start."""
+    from lowerlimb.gait import load_default_trial
+    from lowerlimb.inverse_dynamics import limb_motion, spatial_inverse_dynamics
+    from lowerlimb.loads import build_frame_problems
+    from lowerlimb.model import build_limb_model
+    model = build_limb_model("moving_contact")
+    trial = load_default_trial()
+    loads = spatial_inverse_dynamics(model, limb_motion(trial))
+    probs = [dataclasses.replace(fp.problem, upper_N=np.full(model.n_muscles, np.inf))
+             for fp in build_frame_problems(model, loads, "I")[:24:2]]
+    seq = distribute_over_frames(probs, "cubic_stress", "osqp", warm_start=True)
+    ok = [r for r in seq.results if r.converged]
+    assert len(ok) >= 3
+    for p, r in zip(probs, seq.results):
+        assert np.all(np.isfinite(r.forces_N))
+        if r.converged:
+            np.testing.assert_allclose(p.A_eq @ r.forces_N, p.b_eq, atol=1e-6 * max(1.0, np.abs(p.b_eq).max()))
+            assert np.all(p.G @ r.forces_N <= p.h + 1e-6 * max(1.0, np.abs(p.h).max()))

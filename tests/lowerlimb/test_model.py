@@ -114,3 +114,49 @@ def test_nan_in_trial_raises_data_error():
 def test_unknown_coordinate_raises(hinge):
     with pytest.raises(ModelError, match="unknown coordinates"):
         joint_configuration(hinge, {"knee_flexion": 0.1})
+
+
+def test_ligament_lengths_at_full_extension_table5(moving):
+    """Tables 4-5: at full extension the 13 bundle lengths equal l0 (1 + e_j) of Table 5 to
+    0.7 mm (the surfaces put the tibial frame 0.6 mm higher than the Table 4/5 fit), and the
+    eq 5 slack lengths the model uses agree with the printed l0 to the same tolerance."""
+    from lowerlimb.model import ligament_forces
+    from lowerlimb.tables import load_knee_ligaments
+    t = load_knee_ligaments()
+    pose = limb_pose(moving, joint_configuration(moving, {}))
+    L, _ = ligament_forces(moving, pose)
+    np.testing.assert_allclose(L, t.slack_length_m * (1 + t.strain_full_extension), atol=0.7e-3)
+    np.testing.assert_allclose(moving.lig_slack_m, t.slack_length_m, atol=0.7e-3)
+    np.testing.assert_allclose(L / moving.lig_slack_m - 1, t.strain_full_extension, atol=1e-12)
+
+
+def test_ligaments_slacken_with_flexion_fig12_table8(moving):
+    """Fig. 12 text: most load near full extension, most slack between 30 and 50 deg; Table 8:
+    ligament moments ~0.1 N m near extension in running. With the 1:3 rolling/sliding path the
+    knee ligament moment is below 0.2 N m at 20-30 deg (0.8 at 45) and all bundles but the PCL fibres
+    are slack there."""
+    from lowerlimb.model import ligament_forces
+    def moment(deg):
+        pose = limb_pose(moving, joint_configuration(moving, {"knee_angle_r": -math.radians(deg)}))
+        _, F = ligament_forces(moving, pose)
+        d = pose.lig_femur_m - pose.lig_tibia_m
+        u = d / np.linalg.norm(d, axis=1)[:, None]
+        return np.linalg.norm((np.cross(pose.lig_tibia_m - pose.knee_point_m, u) * F[:, None]).sum(0)), F
+    m0, F0 = moment(0.0)
+    assert F0.sum() > 500.0 and m0 > 5.0           # e_j = +5 % on 10 bundles at full extension
+    for deg, limit in ((20.0, 0.2), (30.0, 0.2), (45.0, 1.0)):   # [N m]; PCL re-tightens by 45
+        m, F = moment(deg)
+        assert m < limit
+        taut = [k for k in moving.ligament_keys if F[list(moving.ligament_keys).index(k)] > 0]
+        assert set(taut) <= {"pcl_anterior"}
+
+
+def test_hinge_turns_about_the_epicondyles_not_the_surface_origin(hinge):
+    """The thesis's femoral surface / ligament origin lies 30 mm anterior of the collateral
+    attachments; the model anchors the tibial ligament frame at the subject's tibial centre
+    of mass, so the collaterals' femoral points lie within 17 mm of the knee centre K
+    (46-60 mm before)."""
+    i = [hinge.ligament_keys.index(k) for k in ("lcl", "mcl_posterior", "mcl_anterior")]
+    d = hinge.lig_femur_m[i, :2] - hinge.knee_center_F_m[:2]
+    assert np.all(np.linalg.norm(d, axis=1) < 0.017)
+    np.testing.assert_allclose(hinge.knee.femoral_origin_m, [0.0299, -0.0073], atol=2e-4)

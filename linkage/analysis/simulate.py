@@ -1,0 +1,593 @@
+"""Constrained dynamics of linkages: Newmark + Newton-Raphson on the whole DAE (seeds 000/001),
+excess differential equations (EDE) and minimal differential equations (MDE, coordinate
+partitioning), with explicit Euler, classical RK4 or an adaptive scipy integrator; unilateral
+contacts that open when their force turns tensile and close when the gap does.
+
+Equations: M(q) a + b(q, v) = Q(q, v, t) + Phi_q^T lambda, Phi_q a + gamma = 0 (b: Coriolis,
+centrifugal and gravity terms from Pinocchio's RNEA; Q: the force elements, time loads included).
+The acceleration is found by the null-space method (robust to redundant constraints and to the
+massless contact-parameter coordinates): a = a_p + N z with Phi_q a_p = -gamma, N spanning the null
+space of Phi_q and (N^T M N) z = N^T (Q - b - M a_p); lambda by least squares.
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..compiled import Model
+from ..constraints import constraints_with_modes, contact_gaps, joint_values, pair_row_count
+from ..exceptions import ModelError, SingularConfigurationError
+from ..loads import evaluate_loads
+from ..results import SolverStatus, freeze_arrays
+from ._common import column_scale
+
+FloatArray = NDArray[np.float64]
+
+METHODS = ("newmark", "ede", "mde")
+INTEGRATORS = ("euler", "rk4", "adaptive")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimulationOptions:
+    """method: 'newmark' | 'ede' | 'mde'; integrator (ede, mde): 'euler' | 'rk4' | 'adaptive'.
+    baumgarte: (alpha, beta) [1/s] adds 2 alpha Phi' + beta^2 Phi to the closure acceleration
+    (ede); projection: project q and v back onto the constraints after each step (ede);
+    newmark_beta, newmark_gamma: Newmark parameters (average acceleration 1/4, 1/2);
+    newton_tol: relative tolerance on every Newton increment (seed 001: 0.01 % = 1e-4);
+    independent: names of the independent coordinates for mde (see :func:`coordinate_names`),
+    default: chosen from the Jacobian by largest pivots and re-chosen when the dependent block's
+    condition number exceeds ``repartition_cond``; rtol / atol: adaptive integrator tolerances;
+    unilateral: higher pairs that may open; restitution: coefficient at re-engagement;
+    output_every: keep every n-th step."""
+
+    method: str = "ede"
+    integrator: str = "rk4"
+    baumgarte: tuple[float, float] | None = None
+    projection: bool = False
+    newmark_beta: float = 0.25
+    newmark_gamma: float = 0.5
+    newton_tol: float = 1e-4
+    newton_max_iter: int = 30
+    independent: Sequence[str] | None = None
+    repartition_cond: float = 1e8
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    unilateral: Sequence[str] = ()
+    restitution: float = 0.0
+    output_every: int = 1
+
+
+@dataclass(frozen=True, slots=True)
+class ContactEvent:
+    """A unilateral contact opening ('release') or closing ('engage') at time t [s]."""
+
+    t: float
+    pair: str
+    kind: str
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationResult:
+    """Time history. t (n,) [s]; q (n, nq); v (n, nv); kinetic / potential / energy (n,) [J]
+    (``energy_J`` is None unless every load is conservative); closure_residual (n,) (max |Phi|);
+    contact_forces: pair -> (n,) normal force [N] (compressive positive, 0 while open);
+    newton_iterations (steps,) for newmark; events; steps; function_evaluations; wall_time_s."""
+
+    t: FloatArray
+    q: FloatArray
+    v: FloatArray
+    kinetic_J: FloatArray
+    potential_J: FloatArray
+    energy_J: FloatArray | None
+    closure_residual: FloatArray
+    contact_forces: Mapping[str, FloatArray]
+    newton_iterations: NDArray[np.int64]
+    events: tuple[ContactEvent, ...]
+    method: str
+    integrator: str
+    steps: int
+    function_evaluations: int
+    wall_time_s: float
+    status: SolverStatus
+    message: str = ""
+    model: Model | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self, "t", "q", "v", "kinetic_J", "potential_J", "energy_J", "closure_residual",
+                      "newton_iterations")
+
+    @property
+    def max_closure_residual(self) -> float:
+        return float(np.max(self.closure_residual)) if self.closure_residual.size else 0.0
+
+    @property
+    def converged(self) -> bool:
+        return self.status is SolverStatus.CONVERGED
+
+    def joints(self) -> dict[str, FloatArray]:
+        """Each joint's variables over time, (n, dof) [rad | m]."""
+        assert self.model is not None
+        out: dict[str, list[FloatArray]] = {}
+        for qq in self.q:
+            for n, x in joint_values(self.model, qq).items():
+                out.setdefault(n, []).append(x)
+        return {n: np.array(v) for n, v in out.items()}
+
+    def raise_if_failed(self) -> "SimulationResult":
+        if not self.converged:
+            from ..exceptions import ConvergenceError
+            raise ConvergenceError(self.message, self)
+        return self
+
+
+def coordinate_names(model: Model) -> list[str]:
+    """Names of the nv tangent coordinates: a tree joint's variable ('A', 'U[1]') where the
+    tangent coordinate is that variable, else 'joint.v0'...; contact parameters
+    'pair.s1[0]', 'pair.s2[1]', ... (surface coordinates on body 1 / body 2)."""
+    names = [""] * model.nv
+    for r in model.records:
+        if not r.is_tree or r.pin_joint < 0:
+            continue
+        nv_j = model.tree.joint_index(r.pin_joint)[3]
+        for k in range(nv_j):
+            if r.linear_in_q:
+                kk = (nv_j - 1 - k) if (r.reversed and r.type.value == "universal") else k
+                names[r.idx_v + k] = r.name if nv_j == 1 else f"{r.name}[{kk}]"
+            else:
+                names[r.idx_v + k] = f"{r.name}.v{k}"
+    for p in model.pair_records:
+        k = int(p.pair.surface1.n_params)
+        for i in range(k):
+            names[p.iv + i] = f"{p.name}.s1[{i}]"
+            names[p.iv + k + i] = f"{p.name}.s2[{i}]"
+    return names
+
+
+# ====================================================================== dynamics core
+class _Dynamics:
+    """Evaluates accelerations and multipliers; counts evaluations."""
+
+    def __init__(self, model: Model, opts: SimulationOptions) -> None:
+        self.model = model
+        self.opts = opts
+        self.released: frozenset[str] = frozenset()
+        self.evaluations = 0
+        self.col_s = column_scale(model)
+
+    def forces(self, q: FloatArray, v: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
+        """M (nv, nv) and F = Q_elements - b (nv,)."""
+        m = self.model
+        Q = evaluate_loads(m, q, v, gravity=False, wrenches=False, t=t).Q
+        b, _ = m.tree.rnea(q, v, np.zeros(m.nv), [])
+        return m.tree.mass_matrix(q), Q - b
+
+    def accel(self, q: FloatArray, v: FloatArray, t: float, baumgarte: bool = True
+              ) -> tuple[FloatArray, FloatArray]:
+        self.evaluations += 1
+        M, F = self.forces(q, v, t)
+        Phi, J, gamma = constraints_with_modes(self.model, q, v, self.released)
+        assert gamma is not None
+        if baumgarte and self.opts.baumgarte is not None:
+            al, be = self.opts.baumgarte
+            gamma = gamma + 2.0 * al * (J @ v) + be * be * Phi
+        return solve_constrained(M, F, J, -gamma)
+
+
+def solve_constrained(M: FloatArray, F: FloatArray, J: FloatArray, rhs: FloatArray
+                      ) -> tuple[FloatArray, FloatArray]:
+    """Solve M x = F + J^T lam, J x = rhs by the null-space method; returns (x, lam).
+
+    Raises SingularConfigurationError if the mass matrix is singular on the admissible motions
+    (a free motion that carries no mass)."""
+    nv = M.shape[0]
+    if J.shape[0]:
+        U, s, Vt = np.linalg.svd(J)
+        r = int(np.sum(s > 1e-10 * max(1.0, float(s[0]))))
+        Vr, Nn = Vt[:r].T, Vt[r:].T
+        x_p = Vr @ ((U[:, :r].T @ rhs) / s[:r])
+    else:
+        Nn, x_p = np.eye(nv), np.zeros(nv)
+    if Nn.shape[1]:
+        Mr = Nn.T @ M @ Nn
+        try:
+            c = np.linalg.cholesky(Mr)
+        except np.linalg.LinAlgError:
+            raise SingularConfigurationError(
+                "the mass matrix is singular on the admissible motions: a free motion carries no "
+                "mass (give the moving links masses, or hold that freedom)") from None
+        z = np.linalg.solve(c.T, np.linalg.solve(c, Nn.T @ (F - M @ x_p)))
+        x = x_p + Nn @ z
+    else:
+        x = x_p
+    lam = np.linalg.lstsq(J.T, M @ x - F, rcond=None)[0] if J.shape[0] else np.zeros(0)
+    return x, lam
+
+
+def contact_normal_forces(model: Model, q: FloatArray, lam: FloatArray, released: frozenset[str]) -> dict[str, float]:
+    """Normal force [N] (compressive positive) of every higher pair from the multipliers."""
+    out = {}
+    row = sum(r.type.constraint_rows for r in model.cut_records)
+    for rec in model.pair_records:
+        n_rows = rec.pair.n_rows - (1 if rec.name in released else 0)
+        if rec.name in released:
+            out[rec.name] = 0.0
+            row += n_rows
+            continue
+        hp = rec.pair
+        k1 = int(hp.surface1.n_params)
+        e1 = hp.surface1.evaluate(q[rec.iq:rec.iq + k1])
+        _, R = model.tree.frame_poses(q, [rec.frame1])
+        n_out1 = hp.surface1.outward * (R[0] @ e1.nu) / np.linalg.norm(e1.nu)
+        if hp.planar:
+            F2 = -(lam[row] * R[0][:, 0] + lam[row + 1] * R[0][:, 1])
+        else:
+            F2 = -lam[row:row + 3]
+        out[rec.name] = float(F2 @ n_out1)
+        row += n_rows
+    return out
+
+
+# ====================================================================== steppers
+def _project(model: Model, q: FloatArray, v: FloatArray, released: frozenset[str], iters: int = 5
+             ) -> tuple[FloatArray, FloatArray]:
+    for _ in range(iters):
+        Phi, J, _ = constraints_with_modes(model, q, None, released)
+        if not Phi.size or np.max(np.abs(Phi)) < 1e-13:
+            break
+        q = model.integrate(q, -np.linalg.lstsq(J, Phi, rcond=None)[0])
+    _, J, _ = constraints_with_modes(model, q, None, released)
+    if J.shape[0]:
+        v = v - np.linalg.lstsq(J, J @ v, rcond=None)[0]
+    return q, v
+
+
+def _step_explicit(dyn: _Dynamics, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool
+                   ) -> tuple[FloatArray, FloatArray]:
+    m = dyn.model
+    if not rk4:
+        a, _ = dyn.accel(q, v, t)
+        return m.integrate(q, dt * v), v + dt * a
+    a1, _ = dyn.accel(q, v, t)
+    q2, v2 = m.integrate(q, 0.5 * dt * v), v + 0.5 * dt * a1
+    a2, _ = dyn.accel(q2, v2, t + 0.5 * dt)
+    q3, v3 = m.integrate(q, 0.5 * dt * v2), v + 0.5 * dt * a2
+    a3, _ = dyn.accel(q3, v3, t + 0.5 * dt)
+    q4, v4 = m.integrate(q, dt * v3), v + dt * a3
+    a4, _ = dyn.accel(q4, v4, t + dt)
+    return (m.integrate(q, dt / 6.0 * (v + 2 * v2 + 2 * v3 + v4)),
+            v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4))
+
+
+class _Partition:
+    """MDE coordinate partitioning: dependent (D) and independent (I) tangent coordinates."""
+
+    def __init__(self, model: Model, names: Sequence[str] | None) -> None:
+        self.model = model
+        self.fixed = names is not None
+        self.all_names = coordinate_names(model)
+        if names is not None:
+            unknown = [n for n in names if n not in self.all_names]
+            if unknown:
+                raise ModelError(f"mde: unknown independent coordinates {unknown}; known: {self.all_names}")
+            self.I = np.array([self.all_names.index(n) for n in names], dtype=int)
+        else:
+            self.I = np.zeros(0, dtype=int)
+        self.D = np.zeros(0, dtype=int)
+        self.repartitions = 0
+
+    def choose(self, J: FloatArray) -> None:
+        import scipy.linalg
+        nv = self.model.nv
+        col_s = column_scale(self.model)
+        if self.fixed:
+            self.D = np.array([i for i in range(nv) if i not in set(self.I)], dtype=int)
+            return
+        Js = J * col_s[None, :]
+        _, R, piv = scipy.linalg.qr(Js, pivoting=True)
+        diag = np.abs(np.diag(R)) if R.size else np.zeros(0)
+        r = int(np.sum(diag > 1e-10 * max(1.0, float(diag[0]) if diag.size else 1.0)))
+        self.D = np.sort(piv[:r])
+        self.I = np.sort(piv[r:])
+        self.repartitions += 1
+
+    def condition(self, J: FloatArray) -> float:
+        JD = J[:, self.D]
+        if JD.size == 0:
+            return 1.0
+        s = np.linalg.svd(JD, compute_uv=False)
+        return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+
+    def complete(self, q_base: FloatArray, dI: FloatArray, vI: FloatArray, released: frozenset[str],
+                 tol: float = 1e-12) -> tuple[FloatArray, FloatArray]:
+        """Move the independent coordinates by dI from q_base, solve the closure for the
+        dependent ones, and the dependent velocities from vI."""
+        m = self.model
+        step = np.zeros(m.nv)
+        step[self.I] = dI
+        q = m.integrate(q_base, step)
+        for _ in range(30):
+            Phi, J, _ = constraints_with_modes(m, q, None, released)
+            if not Phi.size or np.max(np.abs(Phi)) < tol:
+                break
+            dD = np.linalg.lstsq(J[:, self.D], -Phi, rcond=None)[0]
+            corr = np.zeros(m.nv)
+            corr[self.D] = dD
+            q = m.integrate(q, corr)
+        _, J, _ = constraints_with_modes(m, q, None, released)
+        v = np.zeros(m.nv)
+        v[self.I] = vI
+        if self.D.size:
+            v[self.D] = np.linalg.lstsq(J[:, self.D], -J[:, self.I] @ vI, rcond=None)[0]
+        return q, v
+
+
+def _step_mde(dyn: _Dynamics, part: _Partition, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool
+              ) -> tuple[FloatArray, FloatArray]:
+    I = part.I
+    rel = dyn.released
+    if not rk4:
+        a, _ = dyn.accel(q, v, t, baumgarte=False)
+        return part.complete(q, dt * v[I], v[I] + dt * a[I], rel)
+    a1, _ = dyn.accel(q, v, t, baumgarte=False)
+    q2, v2 = part.complete(q, 0.5 * dt * v[I], v[I] + 0.5 * dt * a1[I], rel)
+    a2, _ = dyn.accel(q2, v2, t + 0.5 * dt, baumgarte=False)
+    q3, v3 = part.complete(q, 0.5 * dt * v2[I], v[I] + 0.5 * dt * a2[I], rel)
+    a3, _ = dyn.accel(q3, v3, t + 0.5 * dt, baumgarte=False)
+    q4, v4 = part.complete(q, dt * v3[I], v[I] + dt * a3[I], rel)
+    a4, _ = dyn.accel(q4, v4, t + dt, baumgarte=False)
+    return part.complete(q, dt / 6.0 * (v[I] + 2 * v2[I] + 2 * v3[I] + v4[I]),
+                         v[I] + dt / 6.0 * (a1[I] + 2 * a2[I] + 2 * a3[I] + a4[I]), rel)
+
+
+def _step_newmark(dyn: _Dynamics, q: FloatArray, v: FloatArray, a: FloatArray, lam: FloatArray, t: float,
+                  dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
+    """One Newmark step: Newton-Raphson on (a_{n+1}, lambda_{n+1}) of
+    M a - F - Phi_q^T lam = 0 and Phi(q_{n+1}) = 0, with
+    q_{n+1} = q (+) [dt v + dt^2 ((1/2 - beta) a_n + beta a)], v_{n+1} = v + dt ((1 - g) a_n + g a);
+    iteration matrix [[M, -Phi_q^T], [Phi_q, 0]] (tangent stiffness and damping neglected)."""
+    m = dyn.model
+    beta, gam = dyn.opts.newmark_beta, dyn.opts.newmark_gamma
+    tol = dyn.opts.newton_tol
+    a_new = a.copy()
+    lam_new = lam.copy()
+    for it in range(1, dyn.opts.newton_max_iter + 1):
+        q1 = m.integrate(q, dt * v + dt * dt * ((0.5 - beta) * a + beta * a_new))
+        v1 = v + dt * ((1.0 - gam) * a + gam * a_new)
+        dyn.evaluations += 1
+        M, F = dyn.forces(q1, v1, t + dt)
+        Phi, J, _ = constraints_with_modes(m, q1, None, dyn.released)
+        if lam_new.size != J.shape[0]:
+            lam_new = np.zeros(J.shape[0])
+        R1 = M @ a_new - F - J.T @ lam_new
+        R2 = Phi / (beta * dt * dt)
+        nv, mc = m.nv, J.shape[0]
+        K = np.block([[M, -J.T], [J, np.zeros((mc, mc))]])
+        dx = np.linalg.lstsq(K, -np.concatenate([R1, R2]), rcond=None)[0]
+        da, dl = dx[:nv], dx[nv:]
+        a_new = a_new + da
+        lam_new = lam_new + dl
+        a_scale = max(1.0, float(np.max(np.abs(a_new))))
+        l_scale = max(1.0, float(np.max(np.abs(lam_new)))) if lam_new.size else 1.0
+        if np.max(np.abs(da)) <= tol * a_scale and (not dl.size or np.max(np.abs(dl)) <= tol * l_scale):
+            q1 = m.integrate(q, dt * v + dt * dt * ((0.5 - beta) * a + beta * a_new))
+            v1 = v + dt * ((1.0 - gam) * a + gam * a_new)
+            return q1, v1, a_new, lam_new, it
+    raise SingularConfigurationError(
+        f"newmark: Newton-Raphson did not converge in {dyn.opts.newton_max_iter} iterations at t = {t + dt:.6g} s")
+
+
+# ====================================================================== driver
+def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, dt: float,
+             options: SimulationOptions | None = None,
+             progress: Callable[[int, int], None] | None = None) -> SimulationResult:
+    """Simulate the linkage from (q0, v0) to ``t_end`` [s] with step ``dt`` [s].
+
+    Parameters
+    ----------
+    model : Model (masses, elements, gravity from its Linkage)
+    q0 : ndarray, shape (nq,); should satisfy the closure (it is projected onto it)
+    v0 : ndarray, shape (nv,) or None (rest); projected onto the admissible velocities
+    options : SimulationOptions (method, integrator, stabilisation, contacts)
+
+    Returns
+    -------
+    SimulationResult
+        status CONVERGED, or DIVERGED / SINGULAR_JACOBIAN with the history up to the failure.
+    """
+    opts = options or SimulationOptions()
+    if opts.method not in METHODS:
+        raise ModelError(f"unknown method {opts.method!r}; known: {list(METHODS)}")
+    if opts.method != "newmark" and opts.integrator not in INTEGRATORS:
+        raise ModelError(f"unknown integrator {opts.integrator!r}; known: {list(INTEGRATORS)}")
+    if not (np.isfinite(t_end) and np.isfinite(dt)) or dt <= 0 or t_end <= 0:
+        raise ModelError(f"simulate: t_end and dt must be positive, got {t_end!r}, {dt!r}")
+    pair_names = [p.name for p in model.pair_records]
+    for n in opts.unilateral:
+        if n not in pair_names:
+            raise ModelError(f"unilateral: unknown higher pair {n!r}; known: {pair_names}")
+    t_wall = _time.perf_counter()
+    q = model.check_configuration(q0, "q0")
+    v = np.zeros(model.nv) if v0 is None else model.check_velocity(v0, "v0")
+    dyn = _Dynamics(model, opts)
+    q, v = _project(model, q, v, dyn.released)
+    n_steps = int(np.ceil(t_end / dt - 1e-9))
+    part = None
+    if opts.method == "mde":
+        part = _Partition(model, opts.independent)
+        part.choose(constraints_with_modes(model, q, None)[1])
+    a, lam = dyn.accel(q, v, 0.0)
+    conservative = evaluate_loads(model, q, v, wrenches=False).conservative
+    T_hist, t_hist, q_hist, v_hist, V_hist, res_hist, its = [], [], [], [], [], [], []
+    contact_hist: dict[str, list[float]] = {n: [] for n in pair_names}
+    events: list[ContactEvent] = []
+
+    def record(tt: float, qq: FloatArray, vv: FloatArray, ll: FloatArray) -> None:
+        M = model.tree.mass_matrix(qq)
+        t_hist.append(tt)
+        q_hist.append(qq.copy())
+        v_hist.append(vv.copy())
+        T_hist.append(0.5 * float(vv @ M @ vv))
+        V_hist.append(evaluate_loads(model, qq, vv, wrenches=False, t=tt).potential)
+        Phi, _, _ = constraints_with_modes(model, qq, None, dyn.released)
+        res_hist.append(float(np.max(np.abs(Phi))) if Phi.size else 0.0)
+        forces = contact_normal_forces(model, qq, ll, dyn.released) if pair_names else {}
+        for n in pair_names:
+            contact_hist[n].append(forces.get(n, 0.0))
+
+    record(0.0, q, v, lam)
+    status, msg = SolverStatus.CONVERGED, "completed"
+    t = 0.0
+    try:
+        if opts.method != "newmark" and opts.integrator == "adaptive":
+            q, v, t = _run_adaptive(dyn, part, q, v, t_end, dt, opts, record, progress, n_steps)
+        else:
+            for k in range(n_steps):
+                h = min(dt, t_end - t)
+                state = (q, v, a, lam)
+                q, v, a, lam, it = _advance(dyn, part, q, v, a, lam, t, h, opts)
+                its.append(it)
+                q, v, a, lam, t_new = _handle_events(dyn, part, state, q, v, a, lam, t, h, opts, events)
+                t = t_new
+                if opts.method == "ede" and opts.projection:
+                    q, v = _project(model, q, v, dyn.released)
+                if part is not None and not part.fixed:
+                    J = constraints_with_modes(model, q, None, dyn.released)[1]
+                    if part.condition(J) > opts.repartition_cond:
+                        part.choose(J)
+                if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                    raise SingularConfigurationError(f"non-finite state at t = {t:.6g} s")
+                if (k + 1) % opts.output_every == 0 or k == n_steps - 1:
+                    record(t, q, v, lam)
+                if progress is not None:
+                    progress(k + 1, n_steps)
+    except SingularConfigurationError as exc:
+        status, msg = SolverStatus.SINGULAR_JACOBIAN, str(exc)
+    T_arr, V_arr = np.array(T_hist), np.array(V_hist)
+    n_done = len(its) if its else len(t_hist) - 1
+    return SimulationResult(
+        np.array(t_hist), np.array(q_hist), np.array(v_hist), T_arr, V_arr,
+        (T_arr + V_arr) if conservative else None, np.array(res_hist),
+        {n: np.array(c) for n, c in contact_hist.items()}, np.array(its, dtype=np.int64), tuple(events),
+        opts.method, "newmark" if opts.method == "newmark" else opts.integrator, n_done,
+        dyn.evaluations, _time.perf_counter() - t_wall, status, msg, model)
+
+
+def _advance(dyn: _Dynamics, part: _Partition | None, q: FloatArray, v: FloatArray, a: FloatArray,
+             lam: FloatArray, t: float, h: float, opts: SimulationOptions
+             ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
+    if opts.method == "newmark":
+        return _step_newmark(dyn, q, v, a, lam, t, h)
+    rk4 = opts.integrator == "rk4"
+    if opts.method == "mde":
+        assert part is not None
+        q1, v1 = _step_mde(dyn, part, q, v, t, h, rk4)
+    else:
+        q1, v1 = _step_explicit(dyn, q, v, t, h, rk4)
+    a1, lam1 = dyn.accel(q1, v1, t + h)
+    return q1, v1, a1, lam1, 0
+
+
+def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatArray, ...], q: FloatArray,
+                   v: FloatArray, a: FloatArray, lam: FloatArray, t: float, h: float, opts: SimulationOptions,
+                   events: list[ContactEvent]) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, float]:
+    """Open a unilateral contact whose normal force turned tensile, close one whose gap closed;
+    the event time is located by linear interpolation within the step, the step is redone to it,
+    and a closing contact gets the impact of :func:`linkage.impact` (restitution)."""
+    if not opts.unilateral:
+        return q, v, a, lam, t + h
+    model = dyn.model
+    q0, v0, a0, lam0 = state
+    f0 = contact_normal_forces(model, q0, lam0, dyn.released)
+    f1 = contact_normal_forces(model, q, lam, dyn.released)
+    g0 = contact_gaps(model, q0)
+    g1 = contact_gaps(model, q)
+    candidates = []
+    for n in opts.unilateral:
+        if n not in dyn.released and f1[n] < 0.0:
+            frac = f0[n] / (f0[n] - f1[n]) if f0[n] > 0 else 0.0
+            candidates.append((frac, n, "release"))
+        elif n in dyn.released and g1[n] < 0.0:
+            frac = g0[n] / (g0[n] - g1[n]) if g0[n] > 0 else 0.0
+            candidates.append((frac, n, "engage"))
+    if not candidates:
+        return q, v, a, lam, t + h
+    frac, name, kind = min(candidates)
+    h_event = max(frac, 0.0) * h
+    if h_event > 1e-15:
+        q, v, a, lam, _ = _advance(dyn, part, q0, v0, a0, lam0, t, h_event, opts)
+    else:
+        q, v = q0, v0
+    if kind == "release":
+        dyn.released = dyn.released | {name}
+    else:
+        dyn.released = dyn.released - {name}
+        from .impact import _impact_solve
+        v = _impact_solve(model, q, v, None, opts.restitution, dyn.released, restitution_pairs={name})[0]
+    q, v = _project(model, q, v, dyn.released)
+    if part is not None and not part.fixed:
+        part.choose(constraints_with_modes(model, q, None, dyn.released)[1])
+    a, lam = dyn.accel(q, v, t + h_event)
+    events.append(ContactEvent(t + h_event, name, kind))
+    return q, v, a, lam, t + h_event
+
+
+def _run_adaptive(dyn: _Dynamics, part: _Partition | None, q: FloatArray, v: FloatArray, t_end: float, dt: float,
+                  opts: SimulationOptions, record: Callable[..., None], progress: Callable[[int, int], None] | None,
+                  n_out: int) -> tuple[FloatArray, FloatArray, float]:
+    """scipy solve_ivp (DOP853) in a local chart q = q_ref (+) delta, re-centred at every output
+    time dt; mde integrates the independent coordinates only and completes the rest."""
+    from scipy.integrate import solve_ivp
+    model = dyn.model
+    t = 0.0
+    for k in range(n_out):
+        h = min(dt, t_end - t)
+        q_ref = q.copy()
+        if part is None:
+            def rhs(tt: float, y: FloatArray) -> FloatArray:
+                d, vv = y[:model.nv], y[model.nv:]
+                qq = model.integrate(q_ref, d)
+                aa, _ = dyn.accel(qq, vv, tt)
+                dd = np.linalg.solve(model.tree.dintegrate_dv(q_ref, d), vv)
+                return np.concatenate([dd, aa])
+            sol = solve_ivp(rhs, (t, t + h), np.concatenate([np.zeros(model.nv), v]), method="DOP853",
+                            rtol=opts.rtol, atol=opts.atol)
+            if not sol.success:
+                raise SingularConfigurationError(f"adaptive integrator failed at t = {t:.6g} s: {sol.message}")
+            y = sol.y[:, -1]
+            q, v = model.integrate(q_ref, y[:model.nv]), y[model.nv:]
+            if opts.projection:
+                q, v = _project(model, q, v, dyn.released)
+        else:
+            I = part.I
+            v_ref = v.copy()
+
+            def rhs(tt: float, y: FloatArray) -> FloatArray:
+                dI, vI = y[:I.size], y[I.size:]
+                qq, vv = part.complete(q_ref, dI, vI, dyn.released)
+                aa, _ = dyn.accel(qq, vv, tt, baumgarte=False)
+                return np.concatenate([vI, aa[I]])
+            sol = solve_ivp(rhs, (t, t + h), np.concatenate([np.zeros(I.size), v_ref[I]]), method="DOP853",
+                            rtol=opts.rtol, atol=opts.atol)
+            if not sol.success:
+                raise SingularConfigurationError(f"adaptive integrator failed at t = {t:.6g} s: {sol.message}")
+            y = sol.y[:, -1]
+            q, v = part.complete(q_ref, y[:I.size], y[I.size:], dyn.released)
+            if not part.fixed:
+                J = constraints_with_modes(model, q, None, dyn.released)[1]
+                if part.condition(J) > opts.repartition_cond:
+                    part.choose(J)
+        t += h
+        a, lam = dyn.accel(q, v, t)
+        if (k + 1) % opts.output_every == 0 or k == n_out - 1:
+            record(t, q, v, lam)
+        if progress is not None:
+            progress(k + 1, n_out)
+    return q, v, t
+
+
+__all__ = ["SimulationOptions", "SimulationResult", "ContactEvent", "simulate", "coordinate_names",
+           "solve_constrained", "contact_normal_forces", "METHODS", "INTEGRATORS"]

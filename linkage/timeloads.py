@@ -1,0 +1,145 @@
+"""Time-dependent applied loads: waveforms and the loads that use them (core III).
+
+A waveform is a function of time [s] returning a scalar amplitude factor. A :class:`TimeForce`
+applies ``waveform(t)`` [N] at a point along a direction fixed in space or in the point's body;
+a :class:`TimeJointForce` applies ``waveform(t)`` [N | N m] on one variable of a joint.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import DataError, ModelError
+
+FloatArray = NDArray[np.float64]
+
+
+def _positive(value: float, what: str) -> float:
+    if not np.isfinite(value) or value <= 0:
+        raise ModelError(f"{what} must be positive and finite, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True, slots=True)
+class RectangularPulse:
+    """amplitude for start <= t < start + duration [s], else 0."""
+
+    amplitude: float
+    duration: float
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        _positive(self.duration, "pulse duration")
+
+    def __call__(self, t: float) -> float:
+        return self.amplitude if self.start <= t < self.start + self.duration else 0.0
+
+    def impulse(self) -> float:
+        return self.amplitude * self.duration
+
+
+@dataclass(frozen=True, slots=True)
+class HalfSinePulse:
+    """amplitude * sin(pi (t - start) / duration) on [start, start + duration], else 0."""
+
+    amplitude: float
+    duration: float
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        _positive(self.duration, "pulse duration")
+
+    def __call__(self, t: float) -> float:
+        u = (t - self.start) / self.duration
+        return self.amplitude * float(np.sin(np.pi * u)) if 0.0 <= u <= 1.0 else 0.0
+
+    def impulse(self) -> float:
+        return 2.0 * self.amplitude * self.duration / np.pi
+
+
+@dataclass(frozen=True, slots=True)
+class DecayingSinePulse:
+    """Exponentially decaying sinusoidal pulse (seeds 000/001; the envelope is not printed,
+    knee_parameters.md section 1.5 - ASSUMED form):
+    f(t) = amplitude * exp(-(t - start) / decay_time) * sin(pi (t - start) / duration) on
+    [start, start + duration], 0 elsewhere. decay_time [s] defaults to duration / 2."""
+
+    amplitude: float
+    duration: float
+    decay_time: float | None = None
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        _positive(self.duration, "pulse duration")
+        if self.decay_time is not None:
+            _positive(self.decay_time, "decay time")
+
+    def __call__(self, t: float) -> float:
+        u = t - self.start
+        if not 0.0 <= u <= self.duration:
+            return 0.0
+        tau = self.decay_time if self.decay_time is not None else 0.5 * self.duration
+        return self.amplitude * float(np.exp(-u / tau) * np.sin(np.pi * u / self.duration))
+
+
+@dataclass(frozen=True, slots=True)
+class TabulatedLoad:
+    """Piecewise-linear interpolation of ``values`` at ``times`` [s] (constant beyond the ends)."""
+
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, dtype=float)
+        v = np.asarray(self.values, dtype=float)
+        if t.ndim != 1 or t.shape != v.shape or t.size < 2:
+            raise DataError("tabulated load: times and values must be 1-D of the same length (>= 2)")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise DataError("tabulated load: NaN or infinite entries")
+        if np.any(np.diff(t) <= 0):
+            raise DataError("tabulated load: times must increase strictly")
+
+    def __call__(self, t: float) -> float:
+        return float(np.interp(t, self.times, self.values))
+
+
+@dataclass(frozen=True, slots=True)
+class TimeForce:
+    """Force ``waveform(t)`` [N] at ``point`` along ``direction`` (unit-normalised), fixed in
+    space (``frame="world"``) or in the point's body (``frame="body"``, body axes)."""
+
+    name: str
+    point: str
+    waveform: Callable[[float], float]
+    direction: tuple[float, float, float]
+    frame: str = "world"
+
+    def validate(self, bodies: Mapping[str, Any], points: Mapping[str, Any]) -> None:
+        if self.point not in points:
+            raise ModelError(f"time force {self.name!r}: unknown point {self.point!r}; known: {sorted(points)}")
+        if self.frame not in ("world", "body"):
+            raise ModelError(f"time force {self.name!r}: frame must be 'world' or 'body'")
+        if np.linalg.norm(self.direction) == 0:
+            raise ModelError(f"time force {self.name!r}: zero direction")
+        if bodies[points[self.point].body].is_ground:
+            raise ModelError(f"time force {self.name!r}: a load on ground does nothing")
+
+
+@dataclass(frozen=True, slots=True)
+class TimeJointForce:
+    """Generalised force ``waveform(t)`` [N | N m] on variable ``index`` of ``joint``."""
+
+    name: str
+    joint: str
+    waveform: Callable[[float], float]
+    index: int = 0
+
+    def validate(self, bodies: Mapping[str, Any], points: Mapping[str, Any]) -> None:
+        return None
+
+
+__all__ = ["RectangularPulse", "HalfSinePulse", "DecayingSinePulse", "TabulatedLoad", "TimeForce",
+           "TimeJointForce"]
