@@ -12,7 +12,8 @@ differs from the body frame only by its origin (and the 7 deg turn of the tibial
 * ``tibia`` (origin at the knee centre at full extension); Brand's tibial frame has its origin at
   the ankle centre and its y axis through the tuberosity, 7 deg from the plateau-to-ankle
   "vertical" (seed 004, after Table 2): ``p_tibia = A + Rz(-7 deg) p_Brand``. The tibial
-  ligament / surface frame has its origin at the thesis's tibial centre of mass, ``d0`` below K.
+  ligament / surface frame has its origin at the tibial centre of mass, ``d0`` below K
+  (see "Knee frames").
 * ``talus`` (OpenSim talus), ``foot`` (calcaneus and toes lumped, mtp locked at 0 as in the
   bundled kinematics).
 * ``patella``: a point of the femur whose position depends on flexion (seed 004 eqs before eq 1).
@@ -29,12 +30,50 @@ the gait2392 oblique axes.
 Knee variants (seed 004, "Anatomical model"):
 
 * ``"hinge"``: fixed centre K, the tibia turns about the femoral Z axis through K.
-* ``"moving_contact"``: the tibial contact point follows a rolling-without-slipping path of the
-  two Moeinzadeh profiles (eqs 6-7) from the full-extension contact; Fig. 5 (Iseki's data) is
-  not printed, so this rolling solution of the surfaces themselves is used as its replacement.
-  The contact condition (eq 11, colinear normals) and the rolling condition fix the femoral and
-  tibial contact points, hence R0(theta) (eq 8). The knee is a planar joint whose translation is
+* ``"moving_contact"``: the tibial contact point follows a rolling-sliding path of the two
+  Moeinzadeh profiles (eqs 6-7) from the full-extension contact (tibial arc = 1/4 of the
+  femoral arc, :data:`ROLLING_FRACTION`); Fig. 5 (Iseki's data) is not printed, so this path
+  is its replacement. The contact condition (eq 11, colinear normals) and the arc condition fix
+  the femoral and tibial contact points, hence R0(theta) (eq 8). The knee is a planar joint whose translation is
   prescribed by theta.
+
+Knee frames (what was wrong, and the fix; numbers for the bundled subject)
+--------------------------------------------------------------------------
+The thesis says that its femoral surface / ligament frame has its origin at the epicondyle
+midpoint. Its own data say otherwise: in Table 4 the collateral ligaments (which attach at the
+epicondyles) lie 23-40 mm *posterior* of that origin, and the femoral profile (eq 7) is not
+centred on it (its distance from the origin grows from 29.9 mm at the extension contact to
+44 mm at x = -35 mm, so any surface-guided tibia moves 7.7 mm distally at 20 deg relative to a
+turn about that origin). The first version put this origin on OpenSim's knee centre K: the
+tibial centre of mass of the thesis frames then sat 29.9 mm posterior of the subject's tibial
+shaft, the contact point 22 mm posterior of K, and with the pure-rolling replacement of Fig. 5
+the cruciates and the deep MCL were stretched by 6-31 % between 20 and 60 deg (peak ligament
+moment 24.6 N m; 81 N m with the hinge about the thesis origin).
+
+Fix: (1) the tibial surface / ligament frame is anchored where the thesis defines it, at the
+subject's tibial centre of mass (``com_m`` of tibia_r); R0 at full extension (eq 8,
+(-29.9, -177.3) mm) then puts the thesis femoral origin at (+29.9, -7.3) mm from K
+(:attr:`KneeKinematics.femoral_origin_m`), the collaterals' femoral points within 10-16 mm
+of K (46-60 mm before) and the extension contact 7.9 mm anterior of K. (2) The unprinted
+Iseki contact path (Fig. 5) is replaced by a rolling-sliding path with
+:data:`ROLLING_FRACTION` = 1/4 of tibial arc per femoral arc instead of pure rolling. Pure
+rolling moves the tibial contact 24 mm back by 45 deg and tightens the ACL (ratio 1.19 at
+45 deg), contradicting the thesis's Fig. 12 text ("greatest loading near full extension ...
+most slack between 30 and 50 deg"); with 1/4 the contact moves 3.9 mm back by 30 deg, all
+bundles but the anterior PCL are slack from 20 to 45 deg (|ligament moment| 0.17 N m at 20 deg,
+0.13 at 30, 0.8 at 45), and the PCL re-tightens by 60 deg. 1/4 is a choice made against the
+thesis's qualitative text, not a reading of Fig. 5. (3) Slack lengths by eq 5 from the model's
+own full-extension lengths (the thesis's procedure): they agree with Table 5 to 0.6 mm (the
+surfaces put the tibial frame 0.6 mm above the Table 4/5 fit of knee_parameters.md 1.3).
+
+What the thesis data cannot give: small ligament moments *at* full extension. Table 5 sets
+e_j = +5 % on 10 of the 13 bundles there, so at 0 deg the bundles carry 750 N together and
+13.4 N m about the flexion axis (5.7 N m ab/adduction) whatever the kinematics. Table 8's
+0.012 / 0.124 / 0.032 N m ("nearly fully extended", running) is reproduced only at 15-30 deg
+of flexion (|M| 1.1 N m at 10 deg, 0.17 at 20). The walking stance of the bundled trial spends
+most frames at 4-10 deg, where the ligament moment is 1-4 N m (largest component 4.2 N m over the stance).
+The hinge (turning about K) is not a thesis ligament case; with it the PCL and the MCL
+oblique / deep fibres stretch with flexion (7-23 % at 20-30 deg).
 
 Segment parameters are those of the scaled OpenSim subject01 model (package table
 ``opensim_subject01.csv``), not de Leva's, so that the 3D inverse dynamics can be compared with
