@@ -1,5 +1,5 @@
 """Subcommands of ``linkage`` for the ``arthrolab`` command: mobility, position, run, statics,
-equilibrium, modes.
+equilibrium, modes, simulate.
 
 Units at this edge: angles on the command line and in the output are in degrees; translations
 in deck length units (``--length-unit`` metres per deck unit, default 1: the deck is in metres);
@@ -19,6 +19,13 @@ JSON documents (``--json``; exactly one on stdout):
 * ``modes``: ``status``, ``frequencies_hz`` (ascending), ``frequencies_rad_s``,
   ``damping_ratios``, ``mode_shapes`` (rows = modes, tangent coordinates),
   ``time_constants_s``, ``message``, ``position`` ("start" or "equilibrium"), ``joints``.
+* ``simulate``: :func:`linkage.io.imp.dynamics_document` (``t_s``, ``joints`` [deg | length],
+  ``velocities`` [rad/s | length/s], ``element_forces``, ``contact_forces`` [force],
+  ``energy_J`` (null unless conservative), ``kinetic_J``, ``potential_J``, ``closure_residual``,
+  ``max_closure_residual``, ``steps``, ``newton_iterations`` (newmark), ``function_evaluations``,
+  ``events``, ``method``, ``integrator``, ``wall_time_s``, ``status``, ``message``, ``units``)
+  plus ``deck``, ``t_end_s``, ``dt_s``, ``output_every``, ``initial_conditions`` (joint ->
+  {positions, velocities} as used, deck units) and ``notes``.
 """
 from __future__ import annotations
 
@@ -162,6 +169,130 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if doc.get("status", "converged") == "converged" else 1
 
 
+def _parse_ic(deck: Any, items: list[str]) -> dict[str, Any]:
+    """``--ic JOINT=POS[,VEL][;POS,VEL...]`` (deck units; NONE allowed) -> SI initial conditions."""
+    from .io.imp import initial_condition_to_si
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ModelError(f"--ic expects JOINT=POS[,VEL], got {item!r}")
+        name, text = (x.strip() for x in item.split("=", 1))
+        vals: list[float | None] = []
+        for tok in text.replace(";", ",").split(","):
+            tok = tok.strip()
+            if tok.upper() == "NONE":
+                vals.append(None)
+                continue
+            try:
+                x = float(tok)
+            except ValueError:
+                raise ModelError(f"--ic {name}: not a number in {text!r}") from None
+            if not np.isfinite(x):
+                raise ModelError(f"--ic {name}: values must be finite, got {text!r}")
+            vals.append(x)
+        joint = deck.linkage.joint(name)
+        out[name] = initial_condition_to_si(joint, vals, deck.length_unit_m)
+    return out
+
+
+def _ic_document(deck: Any, ics: dict[str, Any]) -> dict[str, Any]:
+    from .io.imp import joint_from_si
+    L = deck.length_unit_m
+    out: dict[str, Any] = {}
+    for name, (pos, vel) in ics.items():
+        j = deck.linkage.joint(name)
+        conv = lambda vals, rates: [None if v is None else float(joint_from_si(  # noqa: E731
+            j, [v if k == i else 0.0 for i in range(len(vals))], L, rates=rates)[k]) for k, v in enumerate(vals)]
+        out[name] = {"positions": conv(list(pos), False),
+                     "velocities": None if vel is None else conv(list(vel), True)}
+    return out
+
+
+def _csv_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[Any]]]:
+    """Columns: t_s, joint variables, joint rates (``d/dt JOINT``), element forces
+    (``force JOINT``), contact forces (``contact PAIR``), energy_J."""
+    def cols(prefix: str, name: str, first: Any) -> list[str]:
+        if isinstance(first, list) and len(first) != 1:
+            return [f"{prefix}{name}[{k}]" for k in range(len(first))]
+        return [f"{prefix}{name}"]
+
+    def flat(x: Any) -> list[Any]:
+        return ["" if v is None else v for v in x] if isinstance(x, list) else ["" if x is None else x]
+
+    n = len(doc["t_s"])
+    header = ["t_s"]
+    series: list[list[list[Any]]] = []
+    for prefix, table in (("", doc["joints"]), ("d/dt ", doc["velocities"]), ("force ", doc["element_forces"])):
+        for name, s in table.items():
+            if s:
+                header += cols(prefix, name, s[0])
+                series.append([flat(x) for x in s])
+    for name, s in doc["contact_forces"].items():
+        header.append(f"contact {name}")
+        series.append([[x] for x in s])
+    energy = doc["energy_J"]
+    header.append("energy_J")
+    series.append([[""] for _ in range(n)] if energy is None else [[x] for x in energy])
+    rows = [[doc["t_s"][k]] + [v for s in series for v in s[k]] for k in range(n)]
+    return header, rows
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    import csv
+    from .analysis.simulate import SimulationOptions, simulate
+    from .io.imp import dynamics_document, initial_state
+    deck, model = _load(args)
+    ics = _parse_ic(deck, args.ic) if args.ic else dict(deck.initial_conditions)
+    t_end = args.t_end if args.t_end is not None else (deck.time.tfinal_s if deck.time else None)
+    dt = args.dt if args.dt is not None else (deck.time.dtmin_s if deck.time else None)
+    if t_end is None or dt is None:
+        raise ModelError("simulate: give --t-end and --dt (the deck has no DATA TIME)")
+    if not (np.isfinite(t_end) and np.isfinite(dt)) or t_end <= 0 or dt <= 0:
+        raise ModelError(f"simulate: --t-end and --dt must be positive, got {t_end!r}, {dt!r}")
+    every = args.output_every
+    if every is None:
+        every = max(1, int(round(deck.time.dtprint_s / dt))) if deck.time else 1
+    if every < 1:
+        raise ModelError(f"--output-every must be a positive integer, got {every}")
+    q0, v0, notes = initial_state(model, deck, ics)
+    opts = SimulationOptions(method=args.method, integrator=args.integrator, output_every=every)
+    n_steps = int(np.ceil(t_end / dt - 1e-9))
+    show = not args.no_progress and n_steps >= 200
+
+    def progress(k: int, n: int) -> None:
+        if k == n or k % max(1, n // 100) == 0:
+            print(f"\r[{'#' * int(30 * k / max(n, 1)):<30s}] {k}/{n} steps", end="", file=sys.stderr)
+            if k == n:
+                print(file=sys.stderr)
+
+    res = simulate(model, q0, v0, t_end, dt, opts, progress=progress if show else None)
+    doc = dynamics_document(deck, model, res)
+    doc.update({"deck": str(args.deck), "t_end_s": float(t_end), "dt_s": float(dt), "output_every": every,
+                "initial_conditions": _ic_document(deck, ics), "notes": list(notes)})
+    if args.csv:
+        header, rows = _csv_rows(doc)
+        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows(rows)
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"{model.name}: {res.method}"
+              + ("" if res.method == "newmark" else f" + {res.integrator}")
+              + f", {res.steps} steps of {dt:g} s to {t_end:g} s: {res.status.value} ({res.message})")
+        print(f"wall time {res.wall_time_s:.3f} s, {res.function_evaluations} evaluations, "
+              f"max closure residual {res.max_closure_residual:.2e}")
+        names = list(doc["joints"])
+        print(f"{'t [s]':>10s}  " + "  ".join(f"{n:>12s}" for n in names))
+        stride = max(1, len(doc["t_s"]) // 20)
+        for k in range(0, len(doc["t_s"]), stride):
+            print(f"{doc['t_s'][k]:10.4f}  " + "  ".join(f"{doc['joints'][n][k][0]:12.5f}" for n in names))
+        if args.csv:
+            print(f"time history written to {args.csv}")
+    return 0 if res.converged else 1
+
+
 def _held_start(deck: Any, model: Model, items: list[str], unit: float) -> dict[str, np.ndarray]:
     """The deck's inputs at their start values, then the ``--set`` values (deck units)."""
     from .io.imp import start_inputs
@@ -288,3 +419,21 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--at-equilibrium", action="store_true",
                    help="find the equilibrium first (default when the deck says FIND EQUILIB)")
     p.set_defaults(func=cmd_modes)
+    from .analysis.simulate import INTEGRATORS, METHODS
+    p = sub.add_parser("simulate", help="time history of a deck's motion (newmark, ede or mde)")
+    _common(p)
+    p.add_argument("--t-end", type=float, default=None, metavar="T",
+                   help="end time [s] (default: DATA TIME tfinal)")
+    p.add_argument("--dt", type=float, default=None, metavar="DT",
+                   help="time step [s] (default: DATA TIME dtmin; output interval of the adaptive integrator)")
+    p.add_argument("--method", choices=METHODS, default="newmark", help="formulation (default newmark)")
+    p.add_argument("--integrator", choices=INTEGRATORS, default="rk4",
+                   help="integrator of ede / mde (default rk4; newmark ignores it)")
+    p.add_argument("--ic", action="append", default=[], metavar="JOINT=POS[,VEL]",
+                   help="initial position [deg | length] and velocity [rad/s | length/s] of a joint "
+                        "(several variables: POS,VEL;POS,VEL; NONE allowed); replaces the deck's DATA IC")
+    p.add_argument("--output-every", type=int, default=None, metavar="N",
+                   help="keep every N-th step (default: DATA TIME dtprint / dt, else 1)")
+    p.add_argument("--csv", metavar="FILE", help="write the time history, one row per output time")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=cmd_simulate)

@@ -13,14 +13,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import DataError, ModelError
+from .forces import _check_positive as _positive
 
 FloatArray = NDArray[np.float64]
-
-
-def _positive(value: float, what: str) -> float:
-    if not np.isfinite(value) or value <= 0:
-        raise ModelError(f"{what} must be positive and finite, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True, slots=True)

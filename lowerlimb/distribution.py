@@ -34,6 +34,8 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lu_factor as _lu_factor
+from scipy.linalg import lu_solve as _lu_solve
 from scipy.optimize import linprog, lsq_linear
 
 from linkage.exceptions import (
@@ -408,6 +410,10 @@ class DistributionOptions:
         Scaled distance below which a bound or row counts as active [-].
     qp_eps : float
         Absolute and relative tolerance passed to OSQP (ignored by other backends).
+    ipm_max_iter : int
+        Maximum iterations of the primal-dual interior point that finishes a smooth
+        criterion when the SQP stalls or its QP backend fails on a frame that the
+        feasibility LP has shown to be feasible.
     """
 
     kkt_tol: float = 1e-9
@@ -420,6 +426,7 @@ class DistributionOptions:
     feasibility_tol: float = 1e-8
     active_tol: float = 1e-7
     qp_eps: float = 1e-9
+    ipm_max_iter: int = 100
 
     def __post_init__(self) -> None:
         for nm in ("kkt_tol", "reserve_weight", "reserve_scale", "reserve_max",
@@ -427,8 +434,9 @@ class DistributionOptions:
             v = getattr(self, nm)
             if not (np.isfinite(v) and v > 0):
                 raise DataError(f"{nm}: must be finite and > 0, got {v}")
-        if self.max_iter < 1:
-            raise DataError(f"max_iter: must be >= 1, got {self.max_iter}")
+        for nm in ("max_iter", "ipm_max_iter"):
+            if getattr(self, nm) < 1:
+                raise DataError(f"{nm}: must be >= 1, got {getattr(self, nm)}")
         if self.max_stress_Pa is not None and not (self.max_stress_Pa > 0):
             raise DataError(f"max_stress_Pa: must be > 0 (or inf), got {self.max_stress_Pa}")
 
@@ -862,6 +870,162 @@ def _newton_active_set(sc: _Scaled, z0: NDArray[np.float64], at_lo: NDArray[np.b
 
 
 # --------------------------------------------------------------------------------------------
+# primal-dual interior point on the exact smooth criterion (robust stage of the cubic solve)
+# --------------------------------------------------------------------------------------------
+@dataclass(slots=True)
+class _IpmResult:
+    z: NDArray[np.float64]
+    ok: bool
+    iterations: int
+    mu: float
+    at_lo: NDArray[np.bool_]
+    at_hi: NDArray[np.bool_]
+    act: NDArray[np.bool_]
+
+
+def _interior_point(sc: _Scaled, z0: NDArray[np.float64] | None, tol: float,
+                    max_iter: int = 80) -> _IpmResult:
+    """Infeasible-start primal-dual interior point (Mehrotra predictor-corrector).
+
+    Solves the scaled problem exactly (objective, gradient and Hessian of the cubic, no QP
+    model), ``Gi z + s = hi`` with ``s >= 0`` and ``lb < z < ub`` kept strictly interior. Each
+    Newton step eliminates the slacks and bound multipliers and solves the (nz + n_eq) KKT
+    system ``[[H + Sigma + Gi' (lam/s) Gi, Ae'], [Ae, 0]]``. Stops when the scaled dual,
+    primal and complementarity residuals are below ``tol``; the strictly complementary
+    active set is then read from ``slack < multiplier``.
+    """
+    fixed = sc.ub - sc.lb <= 0.0
+    if fixed.any():                                # eliminate lb == ub, then solve the rest
+        keep = ~fixed
+        zf = sc.lb[fixed]
+        red = dataclasses.replace(
+            sc, Ae=sc.Ae[:, keep], be=sc.be - sc.Ae[:, fixed] @ zf, Gi=sc.Gi[:, keep],
+            hi=sc.hi - (sc.Gi[:, fixed] @ zf if sc.Gi.shape[0] else 0.0), lb=sc.lb[keep],
+            ub=sc.ub[keep], c3=sc.c3[keep], c2=sc.c2[keep], c1=sc.c1[keep])
+        r = _interior_point(red, None if z0 is None else z0[keep], tol, max_iter)
+        z_full = sc.lb.copy()
+        z_full[keep] = r.z
+        lo_full = fixed.copy()
+        lo_full[keep] = r.at_lo
+        hi_full = np.zeros(sc.nz, dtype=bool)
+        hi_full[keep] = r.at_hi
+        return _IpmResult(z=z_full, ok=r.ok, iterations=r.iterations, mu=r.mu,
+                          at_lo=lo_full, at_hi=hi_full, act=r.act)
+    nz, me, mi = sc.nz, sc.Ae.shape[0], sc.Gi.shape[0]
+    lb, ub = sc.lb, sc.ub
+    fin_u = np.isfinite(ub)
+    width = np.where(fin_u, ub - lb, np.inf)
+    # strictly interior start: the given point pulled into the box
+    base = np.where(fin_u, lb + 0.5 * np.minimum(width, 2.0 * 0.1), lb + 0.1)
+    z = base.copy() if z0 is None else np.asarray(z0, dtype=_FLOAT).copy()
+    margin = np.minimum(1e-2, 0.25 * width)
+    z = np.clip(z, lb + margin, np.where(fin_u, ub - margin, np.inf))
+    wl = z - lb
+    wu = np.where(fin_u, ub - z, 1.0)
+    s = np.maximum(sc.hi - sc.Gi @ z, 1e-2) if mi else np.zeros(0)
+    g0 = sc.grad(z)
+    zl = np.full(nz, 1e-1)
+    zu = np.where(fin_u, 1e-1, 0.0)
+    lam = np.full(mi, 1e-1)
+    y = np.zeros(me)
+    if me:
+        y = np.linalg.lstsq(sc.Ae.T, -(g0 - zl + zu), rcond=None)[0]
+    n_c = nz + int(fin_u.sum()) + mi
+    ok = False
+    it = 0
+    mu = 1.0
+    K = np.zeros((nz + me, nz + me))
+    K[:nz, nz:] = sc.Ae.T
+    K[nz:, :nz] = sc.Ae
+    for it in range(1, max_iter + 1):
+        g = sc.grad(z)
+        rd = g + (sc.Ae.T @ y if me else 0.0) + (sc.Gi.T @ lam if mi else 0.0) - zl + zu
+        re = sc.Ae @ z - sc.be if me else _EMPTY
+        ri = sc.Gi @ z + s - sc.hi if mi else _EMPTY
+        comp = float(wl @ zl + (wu[fin_u] @ zu[fin_u]) + (s @ lam if mi else 0.0))
+        mu = comp / max(n_c, 1)
+        gscale = max(1.0, float(np.max(np.abs(g))))
+        if (np.max(np.abs(rd)) <= 0.1 * tol * gscale
+                and max(np.max(np.abs(re), initial=0.0), np.max(np.abs(ri), initial=0.0)) <= 0.1 * tol
+                and mu <= 0.01 * tol):
+            ok = True
+            break
+        Sig = sc.hess(z) + zl / wl + np.where(fin_u, zu / wu, 0.0)
+        W = np.diag(Sig)
+        if mi:
+            W = W + (sc.Gi.T * (lam / s)) @ sc.Gi
+        K[:nz, :nz] = W + 1e-14 * np.eye(nz)
+        if not np.all(np.isfinite(K)):
+            break                                  # diverging: no interior point exists
+        try:
+            lu = _lu_factor(K, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            break
+
+        def solve(sig_mu: float, cl: NDArray[np.float64], cu: NDArray[np.float64],
+                  ci: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+            # complementarity targets: wl*zl -> sig_mu - cl, wu*zu -> sig_mu - cu, s*lam -> sig_mu - ci
+            tl = (sig_mu - cl) / wl - zl
+            tu = np.where(fin_u, (sig_mu - cu) / wu - zu, 0.0)
+            rhs1 = -rd + tl - tu
+            if mi:
+                ti = (sig_mu - ci) / s - lam            # dlam = (lam/s)(Gi dz + ri) + ti
+                rhs1 = rhs1 - sc.Gi.T @ ((lam / s) * ri + ti)
+            sol = _lu_solve(lu, np.concatenate([rhs1, -re]), check_finite=False)
+            dz, dy = sol[:nz], sol[nz:]
+            dzl = tl - (zl / wl) * dz
+            dzu = np.where(fin_u, tu + (zu / wu) * dz, 0.0)
+            if mi:
+                gdz = sc.Gi @ dz
+                dlam = (lam / s) * (gdz + ri) + ti
+                ds = -ri - gdz
+            else:
+                dlam = ds = _EMPTY
+            return dz, dy, dzl, dzu, dlam, ds
+
+        def max_step(dz: NDArray[np.float64], dzl: NDArray[np.float64], dzu: NDArray[np.float64],
+                     dlam: NDArray[np.float64], ds: NDArray[np.float64]) -> tuple[float, float]:
+            def ratio(v: NDArray[np.float64], dv: NDArray[np.float64]) -> float:
+                neg = dv < 0.0
+                return float(np.min(-v[neg] / dv[neg])) if neg.any() else np.inf
+            ap = min(1.0, ratio(wl, dz), ratio(wu[fin_u], -dz[fin_u]), ratio(s, ds))
+            ad = min(1.0, ratio(zl, dzl), ratio(zu[fin_u], dzu[fin_u]), ratio(lam, dlam))
+            return ap, ad
+
+        zero_u = np.zeros(nz)
+        dz, dy, dzl, dzu, dlam, ds = solve(0.0, zero_u, zero_u, np.zeros(mi))
+        ap, ad = max_step(dz, dzl, dzu, dlam, ds)
+        comp_aff = float((wl + ap * dz) @ (zl + ad * dzl)
+                         + (wu - ap * dz)[fin_u] @ (zu + ad * dzu)[fin_u]
+                         + ((s + ap * ds) @ (lam + ad * dlam) if mi else 0.0))
+        sigma = min(1.0, (max(comp_aff, 0.0) / max(comp, 1e-300)) ** 3)
+        # do not let mu run ahead of the residuals: a complementarity far below the dual
+        # residual makes the bound multipliers ill-conditioned and the iterates wander
+        infeas = max(float(np.max(np.abs(rd))) / gscale, float(np.max(np.abs(re), initial=0.0)),
+                     float(np.max(np.abs(ri), initial=0.0)))
+        target = max(sigma * mu, 0.1 * min(mu, infeas))
+        dz2, dy2, dzl2, dzu2, dlam2, ds2 = solve(
+            target, dz * dzl, np.where(fin_u, -dz * dzu, 0.0), ds * dlam)
+        ap, ad = max_step(dz2, dzl2, dzu2, dlam2, ds2)
+        eta = 0.995 if mu > 1e-6 else 0.9995       # fraction to the boundary
+        ap, ad = min(1.0, eta * ap), min(1.0, eta * ad)
+        z = z + ap * dz2
+        wl = wl + ap * dz2                          # updated by the step, not z - lb, so
+        wu = np.where(fin_u, wu - ap * dz2, 1.0)    # that tiny slacks keep their precision
+        if mi:
+            s = s + ap * ds2
+            lam = lam + ad * dlam2
+        y = y + ad * dy2
+        zl = zl + ad * dzl2
+        zu = zu + ad * dzu2
+        if not np.all(np.isfinite(z)):
+            break
+    at_lo = wl < zl
+    at_hi = fin_u & (wu < zu) & ~at_lo
+    act = (s < lam) if mi else np.zeros(0, dtype=bool)
+    return _IpmResult(z=z, ok=ok, iterations=it, mu=mu, at_lo=at_lo, at_hi=at_hi, act=act)
+
+# --------------------------------------------------------------------------------------------
 # backends
 # --------------------------------------------------------------------------------------------
 def _check_solver(solver: str) -> str:
@@ -1096,12 +1260,17 @@ def distribute_muscle_forces(problem: DistributionProblem, criterion: str = "cub
                    f"{lab_eq + lab_in}; binding bounds: {inf.blocking}; relax them explicitly "
                    f"(options max_stress_Pa= or reserve_actuators=True). Backend said: {msg}")
             z = inf.z
+        elif quad_or_cubic:
+            z, kk, it2, _, status, msg = _solve_interior(
+                sc, opts, f"{msg}; frame feasible (min-slack LP total {inf.total:.3g})")
+            iters += it2
         else:
             status = SolverStatus.DIVERGED if status is SolverStatus.CONVERGED else status
             msg = f"backend failed on a feasible frame (min-slack LP total {inf.total:.3g}): {msg}"
             z = inf.z
-        at_lo, at_hi, act = _active(sc, z, opts.active_tol)
-        kk = _kkt(sc, z, at_lo, at_hi, act, opts.kkt_tol)
+        if kk is None or status is SolverStatus.INFEASIBLE:
+            at_lo, at_hi, act = _active(sc, z, opts.active_tol)
+            kk = _kkt(sc, z, at_lo, at_hi, act, opts.kkt_tol)
     assert kk is not None
     f = np.clip(sc.forces(z), problem.lower_N, upper)
     r = sc.reserve(z)
@@ -1140,6 +1309,7 @@ def _solve_smooth(sc: _Scaled, solver: str, opts: DistributionOptions,
                 "converged: warm-start active set verified by active-set Newton (no QP call)"
     z = ws
     floor = 1e-6
+    short = 0
     last_kk: _Kkt | None = None
     for k in range(opts.max_iter):
         if z is None:
@@ -1157,6 +1327,12 @@ def _solve_smooth(sc: _Scaled, solver: str, opts: DistributionOptions,
         iters += 1
         if zq is None:
             return None, None, iters, nqp, SolverStatus.CONVERGED, f"QP backend {solver!r}: {st}"
+        if not _qp_status_ok(st):
+            # inexact subproblem (e.g. OSQP "maximum iterations reached" on a frame whose
+            # feasible set is a thin sliver, or is empty but not detected as such): its point
+            # is not a step to trust; hand over to the feasibility LP / interior point
+            return None, None, iters, nqp, SolverStatus.CONVERGED, \
+                f"QP backend {solver!r} returned status {st!r} at SQP iteration {k + 1}"
         if z is None or not cubic:
             z_new = zq
         else:                                              # backtracking on the cubic
@@ -1167,6 +1343,13 @@ def _solve_smooth(sc: _Scaled, solver: str, opts: DistributionOptions,
             while t > 1e-8 and sc.value(z + t * dz) > f0 + 1e-4 * t * slope + 1e-15:
                 t *= 0.5
             z_new = z + t * dz
+            short = short + 1 if t < _SQP_SHORT_STEP else 0
+            if short >= 2:
+                # the QP model (Hessian 6x, flat at x ~ 0) keeps proposing steps the cubic
+                # rejects: the SQP has stalled; the caller finishes with the interior point
+                return None, None, iters, nqp, SolverStatus.CONVERGED, \
+                    (f"SQP stalled: line-search steps {t:.2g} on two successive iterations "
+                     f"(iteration {k + 1})")
         z_new = np.clip(z_new, sc.lb, sc.ub)
         at_lo, at_hi, act = _active(sc, z_new, opts.active_tol)
         zr, kk, steps = _newton_active_set(sc, z_new, at_lo, at_hi, act, opts)
@@ -1183,6 +1366,39 @@ def _solve_smooth(sc: _Scaled, solver: str, opts: DistributionOptions,
     kk2 = last_kk if last_kk is not None else _kkt(sc, z, *_active(sc, z, opts.active_tol), tol)
     return z, kk2, iters, nqp, SolverStatus.MAX_ITER, \
         f"SQP stopped after {opts.max_iter} iterations; KKT residual {kk2.dual:.3g}"
+
+
+#: Armijo step below which an SQP iteration counts as short; two in a row = stalled.
+_SQP_SHORT_STEP: Final = 0.05
+#: qpsolvers / backend statuses accepted as an exact QP solution.
+_QP_OK: Final = ("found", "solved", "optimal", "1")
+
+
+def _qp_status_ok(status: str) -> bool:
+    st = status.lower().strip()
+    return st in _QP_OK or st.endswith(".solved") or st == "solution found"
+
+
+def _solve_interior(sc: _Scaled, opts: DistributionOptions, why: str) -> _Solved:
+    """Robust stage on a frame proven feasible: interior point, then active-set Newton."""
+    r = _interior_point(sc, None, opts.kkt_tol, max_iter=opts.ipm_max_iter)
+    iters = r.iterations
+    zr, kk, steps = _newton_active_set(sc, np.clip(r.z, sc.lb, sc.ub), r.at_lo, r.at_hi, r.act,
+                                       opts)
+    iters += steps
+    if kk is not None:
+        return zr, kk, iters, 0, SolverStatus.CONVERGED, \
+            (f"converged: {why}; finished by the primal-dual interior point "
+             f"({r.iterations} iterations, mu {r.mu:.2g}) + active-set Newton")
+    z = np.clip(r.z, sc.lb, sc.ub)
+    kk2 = _kkt(sc, z, r.at_lo, r.at_hi, r.act, opts.kkt_tol)
+    if kk2.ok:
+        return z, kk2, iters, 0, SolverStatus.CONVERGED, \
+            (f"converged: {why}; finished by the primal-dual interior point "
+             f"({r.iterations} iterations, mu {r.mu:.2g})")
+    return z, kk2, iters, 0, SolverStatus.MAX_ITER, \
+        (f"{why}; the interior point stopped after {r.iterations} iterations "
+         f"(mu {r.mu:.2g}) with KKT residual {kk2.dual:.3g} > {opts.kkt_tol:.3g}")
 
 
 def _solve_linear(sc: _Scaled, criterion: str, opts: DistributionOptions) -> _Solved:

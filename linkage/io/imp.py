@@ -46,7 +46,11 @@ Force and mass statements (section 4) become force elements and masses of the bu
   [kg m^2], rotated into link axes. A DATA MASS without DATA INERTIA is a point mass (given the
   inertia of a 1e-6 m radius of gyration, since the model needs a positive-definite inertia);
 * ``DATA GRAVITY = gx, gy, gz`` [length/s^2] * L -> m/s^2. A link with no mass has no weight.
-* ``FIND EQUILIB`` sets ``Deck.mode = "static"``, ``FIND DYNAMICS`` ``"dynamic"`` (not analysed).
+* ``FIND EQUILIB`` sets ``Deck.mode = "static"``, ``FIND DYNAMICS`` ``"dynamic"``;
+* ``DATA TIME = tfinal, dtmin, dtprint`` [s] -> ``Deck.time`` (:class:`DeckTime`);
+* ``DATA IC(joint) = pos, vel; pos, vel; ...`` (after FIND DYNAMICS; degrees | length, rad/s |
+  length/s; NONE allowed, missing trailing values NONE) -> ``Deck.initial_conditions``
+  (joint -> (positions SI, velocities SI or None)); :func:`run_deck` simulates a dynamic deck.
 
 Extension statements (not IMP; see ``examples/decks/ligament_knee_2d.imp``):
 ``LIGAMENT(p1, p2) = name`` + ``DATA LIGAMENT(name) = LAW, parameters``, a tension-only
@@ -313,6 +317,16 @@ class Tolerance:
     line: int
 
 
+@dataclass(frozen=True, slots=True)
+class DeckTime:
+    """``DATA TIME = tfinal, dtmin, dtprint`` [s] and its deck ``line``."""
+
+    tfinal_s: float
+    dtmin_s: float
+    dtprint_s: float
+    line: int
+
+
 @dataclass(frozen=True)
 class Deck:
     """A read deck. Values are SI unless said otherwise (see the module docstring).
@@ -347,7 +361,13 @@ class Deck:
         Size of one deck mass unit [kg] (``UNIT(MASS) * force_unit_N / length_unit_m``).
     mode : str
         ``"kinematic"`` (default), ``"static"`` (``FIND EQUILIB``) or ``"dynamic"``
-        (``FIND DYNAMICS``, not analysed).
+        (``FIND DYNAMICS``: :func:`run_deck` simulates, see there).
+    initial_conditions : mapping joint -> (positions, velocities)
+        ``DATA IC``: positions, one per variable [rad | m] (None for NONE: not held), and
+        velocities, one per variable [rad/s | m/s] (None entries for NONE), or None when the
+        statement gives no velocity (see :func:`initial_state`).
+    time : DeckTime or None
+        ``DATA TIME``.
     """
 
     linkage: Linkage
@@ -369,6 +389,9 @@ class Deck:
     force_unit_N: float = 1.0
     mass_unit_kg: float = DEFAULT_UNIT_MASS
     mode: str = "kinematic"
+    initial_conditions: Mapping[str, tuple[tuple[float | None, ...], tuple[float | None, ...] | None]] = \
+        field(default_factory=lambda: MappingProxyType({}))
+    time: DeckTime | None = None
 
 
 # ---------------------------------------------------------------------- parser state
@@ -462,6 +485,8 @@ class _Parser:
         self.raw_rates: dict[str, dict[str, tuple[float, int]]] = {"VELOCITY": {}, "ACCEL": {}}
         self.raw_motions: dict[str, tuple[tuple[float | None, ...], int]] = {}
         self.raw_pairs: dict[str, tuple[tuple[float, ...], int]] = {}
+        self.raw_ic: dict[str, tuple[tuple[float | None, ...], int]] = {}   # DATA IC as written
+        self.raw_time: tuple[float, float, float, int] | None = None       # DATA TIME
         self.tolerances: dict[str, Tolerance] = {}
         self.requests: list[Request] = []
         self.force: list[ForceStatement] = []
@@ -648,6 +673,7 @@ class _Parser:
         self.raw_inputs.pop(name, None)
         self.raw_motions.pop(name, None)
         self.raw_pairs.pop(name, None)
+        self.raw_ic.pop(name, None)
         for rates in self.raw_rates.values():
             rates.pop(name, None)
 
@@ -781,6 +807,12 @@ class _Parser:
             items = tuple(t.value if t.value is not None else t.text for t in rest[1:])
             self.element_data.append(_DataRecord(str(sub), rest[0].text, items, self.stmt.line,
                                                  self.stmt.text.strip()))
+            self._force_record("DATA", toks)
+        elif sub == "IC":
+            self._data_ic(rest)
+            self._force_record("DATA", toks)
+        elif sub == "TIME":
+            self._data_time(rest)
             self._force_record("DATA", toks)
         elif sub in _DATA_FORCE_KEYWORDS:
             self._force_record("DATA", toks)
@@ -989,6 +1021,49 @@ class _Parser:
         rec = self.masses[link]
         rec.inertia = R @ I_E @ R.T                # about the COM, link axes
         rec.inertia_line = self.stmt.line
+
+    def _data_ic(self, toks: list[_Token]) -> None:
+        """``DATA IC(joint) = pos, vel; pos, vel; ...`` (degrees / length, rad/s / length/s;
+        NONE allowed; missing trailing values are NONE). Must follow FIND DYNAMICS."""
+        if not toks:
+            raise self.error("DATA IC(joint) = pos, vel; ...: joint name missing")
+        j = self.joint(self.name(toks[0], "joint"))
+        what = f"DATA IC({j.name})"
+        if not any(m == "DYNAMICS" for m, _ in self.modes):
+            raise self.error(f"{what}: DATA IC must come after FIND DYNAMICS")
+        if j.keyword == "FLAT":
+            raise self.error(f"{what}: values for FLAT joints are not supported (their variables "
+                             "differ from PLANE's); use PLANE")
+        vals: list[float | None] = []
+        for t in toks[1:]:
+            if t.value is not None:
+                vals.append(t.value)
+            elif _keyword(t.text) == "NONE":
+                vals.append(None)
+            else:
+                raise self.error(f"{what}: expected a number or NONE, found {t.text!r}")
+        n = j.type.dof
+        if not vals:
+            raise self.error(f"{what}: no values (give pos, vel for each of its {n} variable(s))")
+        if len(vals) > 2 * n:
+            raise self.error(f"{what}: the {j.keyword} joint has {n} variable(s), so at most {2 * n} "
+                             f"values (pos, vel per variable); got {len(vals)}")
+        if j.name in self.raw_ic:
+            self.warn(f"{what} given again: replaces line {self.raw_ic[j.name][1]}")
+        self.raw_ic[j.name] = (tuple(vals), self.stmt.line)
+
+    def _data_time(self, toks: list[_Token]) -> None:
+        """``DATA TIME = tfinal, dtmin, dtprint`` [s]."""
+        tf, dtmin, dtprint = self.numbers(toks, 3, "DATA TIME = tfinal, dtmin, dtprint", pad=False)
+        if not (math.isfinite(tf) and tf > 0.0):
+            raise self.error(f"DATA TIME: tfinal must be positive, got {tf!r}")
+        if not (math.isfinite(dtmin) and 0.0 < dtmin <= tf):
+            raise self.error(f"DATA TIME: dtmin must be positive and at most tfinal, got {dtmin!r}")
+        if not (math.isfinite(dtprint) and dtmin <= dtprint):
+            raise self.error(f"DATA TIME: dtprint must be at least dtmin, got {dtprint!r}")
+        if self.raw_time is not None:
+            self.warn(f"DATA TIME given again: replaces line {self.raw_time[3]}")
+        self.raw_time = (tf, dtmin, dtprint, self.stmt.line)
 
     def _data_pair(self, toks: list[_Token]) -> None:
         j, vals = self._joint_values(toks, "DATA PAIR")
@@ -1421,11 +1496,55 @@ def _make_deck(p: _Parser, linkage: Linkage, statements: Sequence[Statement]) ->
     motions = {n: _motion_to_si(linkage.joint(n), vals, unit) for n, (vals, _) in p.raw_motions.items()}
     pairs = {n: tuple(float(x) for x in joint_to_si(linkage.joint(n), vals, unit))
              for n, (vals, _) in p.raw_pairs.items()}
+    ics = {n: initial_condition_to_si(linkage.joint(n), vals, unit) for n, (vals, _) in p.raw_ic.items()}
+    lines.update({f"ic:{n}": ln for n, (_, ln) in p.raw_ic.items()})
+    time = None
+    if p.raw_time is not None:
+        time = DeckTime(*p.raw_time[:3], line=p.raw_time[3])
+        lines["time"] = p.raw_time[3]
+    if mode == "dynamic" and time is None:
+        p.warn("FIND DYNAMICS without DATA TIME = tfinal, dtmin, dtprint: run_deck will not "
+               "simulate (arthrolab simulate --t-end/--dt can)", line=p.modes[-1][1])
+    if ics and mode != "dynamic":
+        p.warn("DATA IC is only used in dynamic mode (the last FIND is not DYNAMICS)",
+               line=min(ln for _, ln in p.raw_ic.values()))
     return Deck(linkage, p.title, MappingProxyType(inputs), MappingProxyType(rates["VELOCITY"]),
                 MappingProxyType(rates["ACCEL"]), MappingProxyType(motions), MappingProxyType(pairs),
                 MappingProxyType(dict(p.tolerances)), tuple(p.requests), p.executes, tuple(p.force),
                 unit, MappingProxyType(lines), tuple(statements), tuple(p.warnings), p.source,
-                p.force_unit, _mass_unit_kg(p), mode)
+                p.force_unit, _mass_unit_kg(p), mode, MappingProxyType(ics), time)
+
+
+def initial_condition_to_si(joint: Joint, values: Sequence[float | None], unit: float
+                            ) -> tuple[tuple[float | None, ...], tuple[float | None, ...] | None]:
+    """``DATA IC`` values as written (pos, vel, pos, vel, ... in deck units: degrees | length,
+    rad/s | length/s; None for NONE; missing trailing values are None) -> (positions [rad | m],
+    velocities [rad/s | m/s] or None when no velocity is given).
+
+    Raises
+    ------
+    ModelError
+        More than two values per joint variable.
+    """
+    n = joint.type.dof
+    vals = list(values)
+    if len(vals) > 2 * n:
+        raise ModelError(f"initial condition of joint {joint.name!r}: it has {n} variable(s), so at "
+                         f"most {2 * n} values (pos, vel per variable); got {len(vals)}")
+    vals += [None] * (2 * n - len(vals))
+    pos = _motion_to_si(joint, vals[0::2], unit)
+    vel_raw = vals[1::2]
+    if all(v is None for v in vel_raw):
+        return pos, None
+    vel: list[float | None] = []
+    for k, v in enumerate(vel_raw):
+        if v is None:
+            vel.append(None)
+            continue
+        full = [0.0] * n
+        full[k] = v
+        vel.append(float(joint_to_si(joint, full, unit, rates=True)[k]))
+    return pos, tuple(vel)
 
 
 def _motion_to_si(joint: Joint, vals: Sequence[float | None], unit: float) -> tuple[float | None, ...]:
@@ -1581,6 +1700,8 @@ class DeckRun:
         Where forces and frequencies were analysed: ``"sweep"`` (each kinematic position) or
         ``"equilibrium"`` (static mode: the equilibrium position).
     force_unit_N : float
+    dynamics : dict or None
+        ``FIND DYNAMICS`` with ``DATA TIME``: :func:`dynamics_document` of the simulation.
     """
 
     title: str
@@ -1609,6 +1730,7 @@ class DeckRun:
     frequencies: tuple[dict[str, Any], ...] = ()
     force_positions: str = "sweep"
     force_unit_N: float = 1.0
+    dynamics: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         freeze_arrays(self, "input_values", "iterations", "residual_norm")
@@ -1650,6 +1772,7 @@ class DeckRun:
             "forces": copy.deepcopy(list(self.forces)),
             "equilibrium": copy.deepcopy(self.equilibrium),
             "frequencies": copy.deepcopy(list(self.frequencies)),
+            "dynamics": copy.deepcopy(self.dynamics),
         }
 
 
@@ -1745,6 +1868,14 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
     ``PRINT FREQUENCY`` runs :func:`~linkage.analysis.modes.natural_frequencies` at the same
     positions with those joints held. Other requests are listed in ``notes`` as not analysed.
 
+    Dynamic mode (``FIND DYNAMICS``): the deck is simulated with
+    :func:`~linkage.analysis.simulate.simulate`, method ``"newmark"`` (average acceleration,
+    Newton-Raphson on the whole DAE), fixed step ``dtmin`` of ``DATA TIME`` up to ``tfinal``, an
+    output every ``round(dtprint / dtmin)`` steps, from the state of :func:`initial_state`
+    (``DATA IC``); ``DeckRun.dynamics`` holds :func:`dynamics_document` (deck units). IMP's
+    adaptive step control (``ZERO(FORCE)``) is not reproduced. Without ``DATA TIME`` nothing is
+    simulated (a note says so); other methods and integrators: ``arthrolab simulate``.
+
     Parameters
     ----------
     deck : Deck
@@ -1796,6 +1927,9 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
                if input_joint is not None else np.zeros(0))
     forces, eq_doc, freqs, where, status = _force_analyses(model, deck, qs, design, held, wanted,
                                                            status, notes)
+    dyn_doc = None
+    if deck.mode == "dynamic":
+        dyn_doc, status = _dynamics(model, deck, status, notes)
     f = tables.frozen
     return DeckRun(deck.title, input_joint, np.asarray(in_vals, dtype=float),
                    joint_positions=f(tables.joint_positions), joint_origins=f(tables.joint_origins),
@@ -1808,7 +1942,36 @@ def run_deck(deck: Deck, *, progress: Callable[[int, int], None] | None = None) 
                    sweep=sw, status=status, iterations=np.asarray(its, dtype=np.int64),
                    residual_norm=np.asarray(norms, dtype=float), rate_status=tables.rate_status,
                    notes=tuple(notes), length_unit_m=unit, forces=tuple(forces), equilibrium=eq_doc,
-                   frequencies=tuple(freqs), force_positions=where, force_unit_N=deck.force_unit_N)
+                   frequencies=tuple(freqs), force_positions=where, force_unit_N=deck.force_unit_N,
+                   dynamics=dyn_doc)
+
+
+def _dynamics(model: Model, deck: Deck, status: SolverStatus, notes: list[str]
+              ) -> tuple[dict[str, Any] | None, SolverStatus]:
+    """FIND DYNAMICS: newmark from the DATA IC state over DATA TIME (see :func:`run_deck`)."""
+    from ..analysis.simulate import SimulationOptions, simulate
+    from ..exceptions import ConvergenceError
+    if deck.time is None:
+        notes.append("FIND DYNAMICS without DATA TIME: not simulated")
+        return None, status
+    tm = deck.time
+    try:
+        q0, v0, ic_notes = initial_state(model, deck)
+    except ConvergenceError as e:
+        notes.append(f"FIND DYNAMICS: the initial conditions cannot be met: {e}")
+        return None, (status if status is not SolverStatus.CONVERGED else SolverStatus.INFEASIBLE)
+    notes.extend(ic_notes)
+    every = max(1, int(round(tm.dtprint_s / tm.dtmin_s)))
+    res = simulate(model, q0, v0, tm.tfinal_s, tm.dtmin_s,
+                   SimulationOptions(method="newmark", output_every=every))
+    notes.append(f"FIND DYNAMICS: newmark (average acceleration, Newton-Raphson) with the fixed "
+                 f"step dtmin = {tm.dtmin_s:g} s to {tm.tfinal_s:g} s, output every {every} step(s); "
+                 "IMP's adaptive step (ZERO FORCE) is not used")
+    if not res.converged:
+        notes.append(f"FIND DYNAMICS: {res.message}")
+        if status is SolverStatus.CONVERGED:
+            status = res.status
+    return dynamics_document(deck, model, res), status
 
 
 def _force_analyses(model: Model, deck: Deck, qs: FloatArray, design: ClosureResult,
@@ -1823,8 +1986,6 @@ def _force_analyses(model: Model, deck: Deck, qs: FloatArray, design: ClosureRes
     positions: Sequence[FloatArray] = list(qs)
     where = "sweep"
     eq_doc: dict[str, Any] | None = None
-    if deck.mode == "dynamic":
-        notes.append("FIND DYNAMICS is not analysed in this version (kinematic positions used)")
     if deck.mode == "static":
         where = "equilibrium"
         positions = []
@@ -1859,6 +2020,149 @@ def _force_analyses(model: Model, deck: Deck, qs: FloatArray, design: ClosureRes
                 notes.append(f"PRINT FREQUENCY: {e}")
                 break
     return forces, eq_doc, freqs, where, status
+
+
+InitialConditions = Mapping[str, tuple[Sequence[float | None], Sequence[float | None] | None]]
+
+
+def initial_state(model: Model, deck: Deck, initial_conditions: InitialConditions | None = None
+                  ) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
+    """Start state of a dynamic run from initial conditions (default: the deck's ``DATA IC``).
+
+    The design position is closed first (with ``DATA PAIR`` estimates). Every joint with an
+    initial position is then set to it (:meth:`Model.configuration_from_joints` for tree
+    joints) and the loops are closed with those joints held (:func:`close_loops`; a NONE
+    position of a partly given joint keeps its closed design value; a joint whose positions are
+    all NONE is not held); the other coordinates come from the closure. Velocities: every joint
+    with an initial condition is given its velocities (NONE or absent: 0, IMP's "values IMP
+    chooses start with zero velocity") and :func:`velocity` finds the rest (minimum norm where
+    the inputs leave freedoms). Without any initial velocity the start is at rest.
+
+    Parameters
+    ----------
+    model : Model
+        ``compile_linkage(deck.linkage)``.
+    deck : Deck
+    initial_conditions : mapping joint -> (positions SI, velocities SI or None), optional
+        Replaces ``deck.initial_conditions`` (see :func:`initial_condition_to_si`).
+
+    Returns
+    -------
+    q0 : ndarray, shape (nq,)
+    v0 : ndarray, shape (nv,)
+    notes : tuple of str
+
+    Raises
+    ------
+    ModelError
+        Unknown joint, wrong number of values.
+    ClosureError
+        The design position, or the initial positions, cannot be closed (e.g. more positions
+        given than the mechanism's freedoms, inconsistent).
+    ConvergenceError
+        The initial velocities are incompatible with the closure constraints.
+    """
+    from ..exceptions import ConvergenceError
+    notes: list[str] = []
+    ics = dict(deck.initial_conditions if initial_conditions is None else initial_conditions)
+    design = close_loops(model, _start_configuration(model, deck, notes)).raise_if_failed()
+    q = design.q
+    base = joint_values(model, q)
+    held: dict[str, FloatArray] = {}
+    for name, (pos, _vel) in ics.items():
+        rec = model.record(name)
+        if len(pos) != rec.type.dof:
+            raise ModelError(f"initial condition of joint {name!r}: {rec.type.dof} position(s) "
+                             f"expected, got {len(pos)}")
+        if all(p is None for p in pos):
+            continue
+        held[name] = np.array([base[name][k] if p is None else float(p) for k, p in enumerate(pos)])
+    tree = {n: v for n, v in held.items() if model.record(n).is_tree and model.record(n).pin_joint >= 0}
+    if tree:
+        q = model.configuration_from_joints(tree, q)
+    if held or model.n_constraints:
+        q = close_loops(model, q, held).raise_if_failed().q
+    if not any(vel is not None for _, vel in ics.values()):
+        return q, np.zeros(model.nv), tuple(notes)
+    rates: dict[str, FloatArray] = {}
+    for name, (_pos, vel) in ics.items():
+        dof = model.record(name).type.dof
+        if vel is not None and len(vel) != dof:
+            raise ModelError(f"initial condition of joint {name!r}: {dof} velocit(y/ies) expected, "
+                             f"got {len(vel)}")
+        rates[name] = np.array([0.0 if (vel is None or vel[k] is None) else float(vel[k]) for k in range(dof)])
+    vr = velocity(model, q, rates)
+    if vr.status is not SolverStatus.CONVERGED:
+        raise ConvergenceError(f"initial velocities: {vr.message}", vr)
+    if vr.undetermined:
+        notes.append(f"initial velocities leave {vr.undetermined} freedom(s) undetermined: "
+                     "minimum-norm rates used")
+    return q, np.array(vr.v), tuple(notes)
+
+
+def _joint_rate_rows(model: Model, q: FloatArray, v: FloatArray, names: Sequence[str]) -> dict[str, FloatArray]:
+    from ..constraints import joint_variable_rows
+    _, D, _ = joint_variable_rows(model, q, names)
+    rates = D @ v
+    out: dict[str, FloatArray] = {}
+    k = 0
+    for n in names:
+        dof = model.record(n).type.dof
+        out[n] = rates[k:k + dof]
+        k += dof
+    return out
+
+
+def dynamics_document(deck: Deck, model: Model, result: Any) -> dict[str, Any]:
+    """A :class:`~linkage.analysis.simulate.SimulationResult` in deck units, one entry per
+    output time.
+
+    Keys: ``t_s``; ``joints`` (joint -> series of its variable values [deg | length], one list
+    per output time); ``velocities`` (joint -> series of rates [rad/s | length/s]);
+    ``element_forces`` (element -> series of forces as :func:`elements_document` gives them:
+    tension / magnitude [force], torque [force length], joint elements a list per variable);
+    ``contact_forces`` (higher pair -> series of normal forces [force], compressive positive);
+    ``energy_J`` (total mechanical energy series [J], null unless every element is
+    conservative); ``kinetic_J``, ``potential_J``; ``closure_residual``;
+    ``max_closure_residual``; ``steps``; ``newton_iterations`` (per step, newmark; empty
+    otherwise); ``function_evaluations``; ``events`` ({t_s, pair, kind}); ``method``;
+    ``integrator``; ``wall_time_s``; ``status``; ``message``; ``units``.
+    """
+    from ..loads import evaluate_loads
+    L, F = deck.length_unit_m, deck.force_unit_N
+    names = [r.name for r in model.records]
+    joints: dict[str, list[list[float]]] = {n: [] for n in names}
+    rates: dict[str, list[list[float]]] = {n: [] for n in names}
+    forces: dict[str, list[Any]] = {}
+    for t, q, v in zip(result.t, result.q, result.v):
+        jv = joint_values(model, q)
+        jr = _joint_rate_rows(model, q, v, names)
+        for n in names:
+            joint = deck.linkage.joint(n)
+            joints[n].append(joint_from_si(joint, jv[n], L).tolist())
+            rates[n].append(joint_from_si(joint, jr[n], L, rates=True).tolist())
+        states = evaluate_loads(model, q, v, wrenches=False, t=float(t)).elements
+        for name, e in elements_document(deck, states).items():
+            forces.setdefault(name, []).append(e["force"])
+    energy = result.energy_J
+    return {
+        "t_s": np.asarray(result.t).tolist(), "joints": joints, "velocities": rates,
+        "element_forces": forces,
+        "contact_forces": {k: (np.asarray(c) / F).tolist() for k, c in result.contact_forces.items()},
+        "energy_J": None if energy is None else np.asarray(energy).tolist(),
+        "kinetic_J": np.asarray(result.kinetic_J).tolist(),
+        "potential_J": np.asarray(result.potential_J).tolist(),
+        "closure_residual": np.asarray(result.closure_residual).tolist(),
+        "max_closure_residual": float(result.max_closure_residual), "steps": int(result.steps),
+        "newton_iterations": np.asarray(result.newton_iterations).tolist(),
+        "function_evaluations": int(result.function_evaluations),
+        "events": [{"t_s": e.t, "pair": e.pair, "kind": e.kind} for e in result.events],
+        "method": result.method, "integrator": result.integrator,
+        "wall_time_s": float(result.wall_time_s), "status": result.status.value,
+        "message": result.message,
+        "units": {"angle": "deg", "length": "deck", "angular_rate": "rad/s", "force": "deck",
+                  "energy": "J", "time": "s"},
+    }
 
 
 def start_inputs(deck: Deck) -> dict[str, FloatArray]:
@@ -2206,4 +2510,5 @@ def design_joint_values(linkage: Linkage) -> dict[str, FloatArray]:
 __all__ = ["Deck", "DeckRun", "DeckWarning", "ForceStatement", "Request", "Statement", "Tolerance",
            "parse_deck", "read_deck", "run_deck", "write_deck", "split_statements", "tokenize",
            "joint_to_si", "joint_from_si", "design_joint_values", "start_inputs",
-           "statics_document", "equilibrium_document", "modes_document", "elements_document"]
+           "statics_document", "equilibrium_document", "modes_document", "elements_document",
+           "DeckTime", "initial_condition_to_si", "initial_state", "dynamics_document"]

@@ -1,0 +1,108 @@
+"""``arthrolab knee imp``: the IMP knee of seed 003 (argument parsing and printing only; the
+work is done by :mod:`knee_models.imp_knee`). Forces in deck units (lbf), lengths in inches."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from . import imp_knee
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _emit(doc: dict[str, Any]) -> None:
+    json.dump(_clean(doc), sys.stdout, indent=2, allow_nan=False)
+    sys.stdout.write("\n")
+
+
+def document(model: str) -> dict[str, Any]:
+    """The JSON document of ``arthrolab knee imp --model MODEL``."""
+    deck = imp_knee.read_knee_deck()
+    lp = imp_knee.lower_pair_analysis(deck)
+    base = {"model": model, "deck": str(imp_knee.DECK_PATH),
+            "units": {"length": "in", "force": "lbf", "moment": "lbf in"},
+            "loops": lp.loops, "removal_sequence": list(lp.removal_sequence)}
+    if model == "lower-pair":
+        f = lp.forces
+        base.update(links=lp.links, joints=lp.joints, loop_joints=[list(x) for x in lp.loop_joints],
+                    grubler_spatial=lp.grubler_spatial, mobility=lp.mobility,
+                    mobility_default_tolerance=lp.mobility_default_tol, finite_mobility=lp.finite_mobility,
+                    singular=lp.singular, ligament_force=dict(f.ligament_force),
+                    contact_force=dict(f.contact_force), joint_reactions=dict(f.joint_reactions),
+                    status=f.status, message=f.message, unbalanced_generalised_force_SI=f.residual_N,
+                    first_order_tibia_twist=dict(lp.tibia_twist),
+                    mobility_after_removal=dict(lp.removal_mobility),
+                    tension_only_steps=[{"links": list(s.links), "tensions_lbf": {
+                        k: None if v is None else v / imp_knee.FORCE_UNIT_N for k, v in s.tensions.items()},
+                        "mobility": s.mobility, "status": s.status.value, "compressed": list(s.removed)}
+                        for s in lp.tension_only.steps],
+                    deck_warnings=list(lp.deck_warnings))
+    elif model == "rigid":
+        r = imp_knee.rigid_analysis(deck)
+        base.update(links=r.links, joints=r.joints, loops=r.loops, grubler_spatial=r.grubler_spatial,
+                    mobility=r.mobility, singular=r.singular, ligament_force=dict(r.forces.ligament_force),
+                    contact_force=dict(r.forces.contact_force), joint_reactions=dict(r.forces.joint_reactions),
+                    status=r.forces.status, message=r.forces.message,
+                    twist_difference_to_lower_pair=r.twist_difference,
+                    equivalent_axes_error_in=r.equivalent_axes_error_in,
+                    slack_grubler=r.slack_eq1, slack_mobility=dict(r.slack_mobility))
+    elif model == "flexible":
+        fa = imp_knee.flexible_analysis(deck)
+        base.update(links=10, joints=18, grubler_spatial=fa.grubler_spatial, mobility=fa.grubler_spatial,
+                    stiffness_lbf_per_in=fa.stiffness_lbf_per_in, ligament_force=dict(fa.ligament_force),
+                    contact_force=dict(fa.contact_force), joint_reactions={}, status=fa.status,
+                    iterations=fa.iterations, stability=fa.stability,
+                    tibia_rotation_deg=fa.tibia_rotation_deg, tibia_translation_in=fa.tibia_translation_in,
+                    stiffness_sweep=[{"stiffness_lbf_per_in": x.stiffness_lbf_per_in, "status": x.status,
+                                      "ligament_force": dict(x.ligament_force),
+                                      "tibia_rotation_deg": x.tibia_rotation_deg}
+                                     for x in imp_knee.stiffness_sweep(deck)])
+    else:
+        base.update(links=None, joints=None, grubler_spatial=None, mobility=None, ligament_force={},
+                    contact_force={}, joint_reactions={}, status="not_implemented",
+                    message="the anatomical IMP knee (seed 002 condyles, seed 004 ligaments) is not built yet")
+    return base
+
+
+def cmd_imp(args: argparse.Namespace) -> int:
+    doc = document(args.model)
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"IMP knee ({args.model}), deck {doc['deck']} [in, lbf]")
+        for key in ("links", "joints", "loops", "grubler_spatial", "mobility", "status"):
+            print(f"  {key}: {doc.get(key)}")
+        if doc.get("message"):
+            print(f"  message: {doc['message']}")
+        for k, v in doc["ligament_force"].items():
+            print(f"  ligament {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
+        for k, v in doc["contact_force"].items():
+            print(f"  contact {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
+    return 0 if doc["status"] in ("converged", "infeasible") else 1
+
+
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """Add ``knee`` (with its ``imp`` subcommand) to the ``arthrolab`` parser."""
+    knee = sub.add_parser("knee", help="classic knee models of the source documents")
+    ksub = knee.add_subparsers(dest="knee_command", required=True, metavar="MODEL")
+    p = ksub.add_parser("imp", help="the IMP knee linkage of seed 003 (repaired appendix deck)")
+    p.add_argument("--model", choices=("lower-pair", "rigid", "flexible", "anatomical"), default="lower-pair")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+    p.set_defaults(func=cmd_imp)
