@@ -75,9 +75,7 @@ def document(model: str) -> dict[str, Any]:
                                       "tibia_rotation_deg": x.tibia_rotation_deg}
                                      for x in imp_knee.stiffness_sweep(deck)])
     else:
-        base.update(links=None, joints=None, grubler_spatial=None, mobility=None, ligament_force={},
-                    contact_force={}, joint_reactions={}, status="not_implemented",
-                    message="the anatomical IMP knee (seed 002 condyles, seed 004 ligaments) is not built yet")
+        raise ValueError(f"unknown model {model!r}")
     return base
 
 
@@ -103,6 +101,6 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     knee = sub.add_parser("knee", help="classic knee models of the source documents")
     ksub = knee.add_subparsers(dest="knee_command", required=True, metavar="MODEL")
     p = ksub.add_parser("imp", help="the IMP knee linkage of seed 003 (repaired appendix deck)")
-    p.add_argument("--model", choices=("lower-pair", "rigid", "flexible", "anatomical"), default="lower-pair")
+    p.add_argument("--model", choices=("lower-pair", "rigid", "flexible"), default="lower-pair")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
     p.set_defaults(func=cmd_imp)

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .analysis import close_loops, mobility, sweep
+from .analysis import MobilityOptions, close_loops, mobility, sweep
 from .compiled import Model, compile_linkage
 from .exceptions import ModelError
 
@@ -88,7 +88,8 @@ def cmd_mobility(args: argparse.Namespace) -> int:
     deck, model = _load(args)
     closed = close_loops(model)
     closed.raise_if_failed()
-    mob = mobility(model, closed.q)
+    tol = deck.tolerances.get("SYSTEM")     # IMP's ZERO(SYSTEM): the rank tolerance that counts the DOF
+    mob = mobility(model, closed.q, MobilityOptions(rank_rtol=tol.value) if tol else None)
     doc = mob.as_dict()
     doc["closure_iterations"] = closed.iterations
     doc["deck"] = str(args.deck)
@@ -201,8 +202,15 @@ def _ic_document(deck: Any, ics: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, (pos, vel) in ics.items():
         j = deck.linkage.joint(name)
-        conv = lambda vals, rates: [None if v is None else float(joint_from_si(  # noqa: E731
-            j, [v if k == i else 0.0 for i in range(len(vals))], L, rates=rates)[k]) for k, v in enumerate(vals)]
+
+        def conv(vals: list[float | None], rates: bool, j: Any = j) -> list[float | None]:
+            out_vals: list[float | None] = []
+            for k, v in enumerate(vals):
+                full = [0.0] * len(vals)
+                if v is not None:
+                    full[k] = v
+                out_vals.append(None if v is None else float(joint_from_si(j, full, L, rates=rates)[k]))
+            return out_vals
         out[name] = {"positions": conv(list(pos), False),
                      "velocities": None if vel is None else conv(list(vel), True)}
     return out

@@ -1376,7 +1376,7 @@ _QP_OK: Final = ("found", "solved", "optimal", "1")
 
 def _qp_status_ok(status: str) -> bool:
     st = status.lower().strip()
-    return st in _QP_OK or st.endswith(".solved") or st == "solution found"
+    return st in _QP_OK or st.endswith("_solved")
 
 
 def _solve_interior(sc: _Scaled, opts: DistributionOptions, why: str) -> _Solved:

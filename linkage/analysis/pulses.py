@@ -312,7 +312,7 @@ def impulse_duration_sweep(linkage: Linkage | Model, q0: ArrayLike, v0: ArrayLik
     has_c = contact is not None
     ci = np.array([r.contact_impulse_Ns for r in runs], dtype=float) if has_c else np.zeros(0)
     pk = np.array([r.peak_contact_force_N for r in runs], dtype=float) if has_c else np.zeros(0)
-    err = np.abs(ci - c_classical) if has_c else np.zeros(0)
+    err = np.abs(ci - c_classical) if c_classical is not None else np.zeros(0)
     return PulseSweepResult(point, P, contact, tuple(runs), classical, c_classical, np.array(durations),
                             ci, pk, np.array([r.velocity_error for r in runs]), err, status, msg)
 

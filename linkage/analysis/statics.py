@@ -479,8 +479,12 @@ def tension_only_static_forces(linkage: Linkage, q: FloatArray, links: Sequence[
     while True:
         rounds += 1
         res = static_forces(model, q, inputs)
-        tensions = {b: link_tension(model, res, b) for b in present}
         mob = _mobility(model, q).mobility
+        if res.status is not SolverStatus.CONVERGED:
+            # unbalanced: no tensions exist to judge, nothing is removed
+            steps.append(TensionOnlyStep(tuple(present), {b: None for b in present}, mob, res.status, ()))
+            return TensionOnlyResult(tuple(steps), res, model, tuple(removed_all), res.status, rounds, res.message)
+        tensions = {b: link_tension(model, res, b) for b in present}
         compressed = tuple(b for b, t in tensions.items() if t is not None and t < -tol_N)
         steps.append(TensionOnlyStep(tuple(present), tensions, mob, res.status, compressed))
         unknown = [b for b, t in tensions.items() if t is None]

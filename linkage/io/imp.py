@@ -2090,7 +2090,8 @@ def initial_state(model: Model, deck: Deck, initial_conditions: InitialCondition
         if vel is not None and len(vel) != dof:
             raise ModelError(f"initial condition of joint {name!r}: {dof} velocit(y/ies) expected, "
                              f"got {len(vel)}")
-        rates[name] = np.array([0.0 if (vel is None or vel[k] is None) else float(vel[k]) for k in range(dof)])
+        given = [None] * dof if vel is None else list(vel)
+        rates[name] = np.array([0.0 if x is None else float(x) for x in given])
     vr = velocity(model, q, rates)
     if vr.status is not SolverStatus.CONVERGED:
         raise ConvergenceError(f"initial velocities: {vr.message}", vr)
