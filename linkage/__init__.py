@@ -32,3 +32,4 @@ from .analysis import (ContactEvent, ImpactResult, Impulse, SimulationOptions, S
 from .timeloads import (DecayingSinePulse, HalfSinePulse, RectangularPulse, TabulatedLoad, TimeForce,
                         TimeJointForce)
 from .constraints import contact_gaps
+from .analysis import PulseRun, PulseSweepResult, impulse_duration_sweep

@@ -119,7 +119,7 @@ def cmd_position(args: argparse.Namespace) -> int:
         n = int(np.floor((stop - start) / step + 1e-9)) + 1
         vals_deck = start + step * np.arange(n)
         values = np.array([from_deck_units(model, joint, [v], unit)[0] for v in vals_deck])
-        res = sweep(model, joint, values, fixed_inputs=fixed)
+        res = sweep(model, joint, values.tolist(), fixed_inputs=fixed)
         series = res.joints
         doc = {
             "status": res.status.value, "iterations": res.iterations.tolist(),

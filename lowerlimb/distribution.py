@@ -16,8 +16,15 @@ polyhedral cone (see :func:`contact_shear_cone`), so every subproblem stays a QP
 The cube root in eq 37 is monotone, so ``sum (f/A)^3`` has the same minimiser; the solver
 minimises the cubic sum (smooth, convex on ``f >= 0``) by sequential quadratic programming
 whose QP subproblems go through :func:`qpsolvers.solve_problem`, followed by an active-set
-Newton refinement that verifies the KKT conditions. The result reports the thesis's
-normalised value ``Phi`` [Pa].
+Newton refinement that verifies the KKT conditions. When the SQP cannot finish - the QP
+backend returns an inexact status (OSQP crawling on a thin feasible sliver of the eq 36
+cone), the line search stalls (the QP model's curvature ``6 x`` vanishes at ``x ~ 0``, so
+its steps overshoot and are cut to nothing), or the iterations run out - the frame goes to
+the min-slack feasibility LP: an empty feasible set is reported INFEASIBLE with the violated
+rows, and a feasible one is solved by a primal-dual interior point on the exact cubic, whose
+active set is then verified by the same active-set Newton/KKT check. Every frame therefore
+ends CONVERGED (KKT residual below tolerance) or INFEASIBLE (proved by the LP). The result
+reports the thesis's normalised value ``Phi`` [Pa].
 
 Other criteria of the thesis's survey are available by name (see :data:`CRITERIA`).
 """
@@ -388,7 +395,8 @@ class DistributionOptions:
         Tolerance on the scaled KKT residual (variables are stresses / 1e6 Pa, rows are
         normalised by their largest coefficient) [-].
     max_iter : int
-        Maximum SQP major iterations (QP subproblems) for the cubic criterion.
+        Maximum SQP major iterations (QP subproblems) for the cubic criterion; when they run
+        out (or the SQP stalls) a feasible frame is finished by the interior point.
     max_stress_Pa : float or None
         Explicit relaxation: replace every upper force bound by ``max_stress_Pa * A_i`` [Pa].
         Recorded in ``result.relaxations``.
@@ -1057,7 +1065,7 @@ def _qp(sc: _Scaled, H: NDArray[np.float64], q: NDArray[np.float64], solver: str
             if solver == "osqp":
                 sol = qpsolvers.solve_problem(prob, solver=solver, initvals=z_init,
                                               eps_abs=opts.qp_eps, eps_rel=opts.qp_eps,
-                                              polishing=True, max_iter=50000)
+                                              polishing=True, max_iter=_OSQP_MAX_ITER)
             else:
                 sol = qpsolvers.solve_problem(prob, solver=solver, initvals=z_init)
         except Exception as e:  # noqa: BLE001 - third-party failures are wrapped below
@@ -1197,6 +1205,11 @@ def distribute_muscle_forces(problem: DistributionProblem, criterion: str = "cub
     ``6 x`` floored at 1e-6 and the linear constraints kept exactly, backtracking line search
     on the cubic), each QP followed by an active-set Newton refinement; it stops when the
     KKT residual (least-squares multipliers on the active set) is below ``options.kkt_tol``.
+    If the SQP stalls (two line-search steps below 0.05 in a row), its QP backend returns an
+    inexact status, or ``options.max_iter`` runs out, the min-slack LP decides feasibility:
+    INFEASIBLE with the violated rows, or a primal-dual interior point (Mehrotra
+    predictor-corrector on the exact cubic) followed by the same KKT verification. The path
+    taken is stated in ``result.message``.
     """
     t0 = time.perf_counter()
     if criterion not in CRITERIA:
@@ -1364,14 +1377,21 @@ def _solve_smooth(sc: _Scaled, solver: str, opts: DistributionOptions,
         z = z_new
     assert z is not None
     kk2 = last_kk if last_kk is not None else _kkt(sc, z, *_active(sc, z, opts.active_tol), tol)
-    return z, kk2, iters, nqp, SolverStatus.MAX_ITER, \
-        f"SQP stopped after {opts.max_iter} iterations; KKT residual {kk2.dual:.3g}"
+    # out of SQP iterations: the caller proves infeasibility or finishes by interior point
+    return None, None, iters, nqp, SolverStatus.CONVERGED, \
+        f"SQP stopped after {opts.max_iter} iterations with KKT residual {kk2.dual:.3g}"
 
 
 #: Armijo step below which an SQP iteration counts as short; two in a row = stalled.
 _SQP_SHORT_STEP: Final = 0.05
 #: qpsolvers / backend statuses accepted as an exact QP solution.
 _QP_OK: Final = ("found", "solved", "optimal", "1")
+
+
+#: OSQP iteration cap per subproblem. A subproblem that needs more (a thin or empty feasible
+#: sliver, where ADMM at eps 1e-9 crawls) is handed to the feasibility LP / interior point,
+#: which settle it in milliseconds; 50000 iterations used to cost ~0.1 s per such call.
+_OSQP_MAX_ITER: Final = 4000
 
 
 def _qp_status_ok(status: str) -> bool:

@@ -24,3 +24,6 @@ from .simulate import (ContactEvent, SimulationOptions, SimulationResult, coordi
 
 __all__ += ["ImpactResult", "Impulse", "impact", "ContactEvent", "SimulationOptions", "SimulationResult",
             "coordinate_names", "simulate"]
+from .pulses import PulseRun, PulseSweepResult, impulse_duration_sweep  # noqa: E402
+
+__all__ += ["PulseRun", "PulseSweepResult", "impulse_duration_sweep"]

@@ -419,7 +419,6 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     if opts.method == "mde":
         part = _Partition(model, opts.independent)
         part.choose(constraints_with_modes(model, q, None)[1])
-    a, lam = dyn.accel(q, v, 0.0)
     conservative = evaluate_loads(model, q, v, wrenches=False).conservative
     T_hist, t_hist, q_hist, v_hist, V_hist, res_hist, its = [], [], [], [], [], [], []
     contact_hist: dict[str, list[float]] = {n: [] for n in pair_names}
@@ -438,10 +437,11 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
         for n in pair_names:
             contact_hist[n].append(forces.get(n, 0.0))
 
-    record(0.0, q, v, lam)
     status, msg = SolverStatus.CONVERGED, "completed"
     t = 0.0
     try:
+        a, lam = dyn.accel(q, v, 0.0)
+        record(0.0, q, v, lam)
         if opts.method != "newmark" and opts.integrator == "adaptive":
             q, v, t = _run_adaptive(dyn, part, q, v, t_end, dt, opts, record, progress, n_steps)
         else:

@@ -182,3 +182,15 @@ def test_bad_simulation_input():
         lk.simulate(model, q0, None, 0.1, 1e-3, lk.SimulationOptions(method="mde", independent=["Z"]))
     res = lk.simulate(model, q0, None, 0.05, 1e-3, lk.SimulationOptions(method="mde", independent=["A"]))
     assert res.converged
+
+
+def test_a_free_motion_without_mass_is_reported_not_raised():
+    b = lk.LinkageBuilder("massless")
+    b.add_body("g", ground=True)
+    b.add_body("link")
+    b.add_joint("R", "revolute", "g", "link", origin=(0, 0, 0), axis=(0, 0, 1))
+    model = b.build().compile()
+    res = lk.simulate(model, model.design_q, None, 0.01, 1e-3)
+    assert res.status is lk.SolverStatus.SINGULAR_JACOBIAN and "carries no mass" in res.message
+    with pytest.raises(lk.ConvergenceError, match="carries no mass"):
+        res.raise_if_failed()
