@@ -208,20 +208,27 @@ class PinTree:
 
     # ------------------------------------------------------------------ dynamics
     def rnea(self, q: FloatArray, v: FloatArray, a: FloatArray,
-             wrenches: Sequence[tuple[int, FloatArray, FloatArray]]) -> tuple[FloatArray, list[FloatArray]]:
+             wrenches: Sequence[tuple[int, FloatArray, FloatArray]], with_forces: bool = True
+             ) -> tuple[FloatArray, list[FloatArray]]:
         """RNEA with external wrenches given as (pin joint, force [N] in world axes, moment about
         the world origin [N m]); returns tau (nv,) and each pin joint's transmitted wrench (6,)
         (force, moment) in its local joint frame (index 0: the universe, zero)."""
         m, d = self.model, self.data
         nq, nv = self._nqp, self._nvp
         q, v, a = q[:nq], v[:nv], a[:nv]
+        if not wrenches:
+            tau = np.array(pin.rnea(m, d, q, v, a)).reshape(nv)
+            if self.n_extra:
+                tau = np.concatenate([tau, np.zeros(self.n_extra)])
+            forces = [np.concatenate([d.f[j].linear, d.f[j].angular]) for j in range(m.njoints)] if with_forces else []
+            return tau, forces
         pin.forwardKinematics(m, d, q)
         fext = [pin.Force.Zero() for _ in range(m.njoints)]
         for jid, F_w, M_o in wrenches:
             f = d.oMi[jid].actInv(pin.Force(np.asarray(F_w, dtype=float), np.asarray(M_o, dtype=float)))
             fext[jid] = fext[jid] + f
         tau = np.concatenate([np.array(pin.rnea(m, d, q, v, a, fext)).reshape(nv), np.zeros(self.n_extra)])
-        forces = [np.concatenate([d.f[j].linear, d.f[j].angular]) for j in range(m.njoints)]
+        forces = [np.concatenate([d.f[j].linear, d.f[j].angular]) for j in range(m.njoints)] if with_forces else []
         return tau, forces
 
     def mass_matrix(self, q: FloatArray) -> FloatArray:

@@ -139,11 +139,14 @@ def _rows_for_cut(rec: JointRecord, k: int, st: _FrameState, need_J: bool,
     return res, jac, gam
 
 
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
+_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
+
+
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     """Row-wise cross product of (n, 3) arrays (np.cross is slow for small inputs)."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+    return np.einsum("ijk,nj,nk->ni", _LEVI_CIVITA, a, b)
 
 
 @dataclass(frozen=True, slots=True)

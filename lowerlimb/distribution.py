@@ -1281,10 +1281,11 @@ def distribute_muscle_forces(problem: DistributionProblem, criterion: str = "cub
             status = SolverStatus.DIVERGED if status is SolverStatus.CONVERGED else status
             msg = f"backend failed on a feasible frame (min-slack LP total {inf.total:.3g}): {msg}"
             z = inf.z
+        assert z is not None
         if kk is None or status is SolverStatus.INFEASIBLE:
             at_lo, at_hi, act = _active(sc, z, opts.active_tol)
             kk = _kkt(sc, z, at_lo, at_hi, act, opts.kkt_tol)
-    assert kk is not None
+    assert kk is not None and z is not None
     f = np.clip(sc.forces(z), problem.lower_N, upper)
     r = sc.reserve(z)
     res_full = np.zeros(problem.n_eq) if r.size == 0 else r

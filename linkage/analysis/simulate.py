@@ -162,7 +162,7 @@ class _Dynamics:
         """M (nv, nv) and F = Q_elements - b (nv,)."""
         m = self.model
         Q = evaluate_loads(m, q, v, gravity=False, wrenches=False, t=t).Q
-        b, _ = m.tree.rnea(q, v, np.zeros(m.nv), [])
+        b, _ = m.tree.rnea(q, v, np.zeros(m.nv), [], with_forces=False)
         return m.tree.mass_matrix(q), Q - b
 
     def accel(self, q: FloatArray, v: FloatArray, t: float, baumgarte: bool = True
@@ -245,13 +245,13 @@ def _project(model: Model, q: FloatArray, v: FloatArray, released: frozenset[str
     return q, v
 
 
-def _step_explicit(dyn: _Dynamics, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool
-                   ) -> tuple[FloatArray, FloatArray]:
+def _step_explicit(dyn: _Dynamics, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool,
+                   a1: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """One explicit step; ``a1`` is the acceleration at (q, v, t) (computed at the end of the
+    previous step)."""
     m = dyn.model
     if not rk4:
-        a, _ = dyn.accel(q, v, t)
-        return m.integrate(q, dt * v), v + dt * a
-    a1, _ = dyn.accel(q, v, t)
+        return m.integrate(q, dt * v), v + dt * a1
     q2, v2 = m.integrate(q, 0.5 * dt * v), v + 0.5 * dt * a1
     a2, _ = dyn.accel(q2, v2, t + 0.5 * dt)
     q3, v3 = m.integrate(q, 0.5 * dt * v2), v + 0.5 * dt * a2
@@ -325,14 +325,12 @@ class _Partition:
         return q, v
 
 
-def _step_mde(dyn: _Dynamics, part: _Partition, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool
-              ) -> tuple[FloatArray, FloatArray]:
+def _step_mde(dyn: _Dynamics, part: _Partition, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool,
+              a1: FloatArray) -> tuple[FloatArray, FloatArray]:
     I = part.I
     rel = dyn.released
     if not rk4:
-        a, _ = dyn.accel(q, v, t, baumgarte=False)
-        return part.complete(q, dt * v[I], v[I] + dt * a[I], rel)
-    a1, _ = dyn.accel(q, v, t, baumgarte=False)
+        return part.complete(q, dt * v[I], v[I] + dt * a1[I], rel)
     q2, v2 = part.complete(q, 0.5 * dt * v[I], v[I] + 0.5 * dt * a1[I], rel)
     a2, _ = dyn.accel(q2, v2, t + 0.5 * dt, baumgarte=False)
     q3, v3 = part.complete(q, 0.5 * dt * v2[I], v[I] + 0.5 * dt * a2[I], rel)
@@ -440,7 +438,7 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     status, msg = SolverStatus.CONVERGED, "completed"
     t = 0.0
     try:
-        a, lam = dyn.accel(q, v, 0.0)
+        a, lam = dyn.accel(q, v, 0.0, baumgarte=opts.method == "ede")
         record(0.0, q, v, lam)
         if opts.method != "newmark" and opts.integrator == "adaptive":
             q, v, t = _run_adaptive(dyn, part, q, v, t_end, dt, opts, record, progress, n_steps)
@@ -454,6 +452,7 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
                 t = t_new
                 if opts.method == "ede" and opts.projection:
                     q, v = _project(model, q, v, dyn.released)
+                    a, lam = dyn.accel(q, v, t)
                 if part is not None and not part.fixed:
                     J = constraints_with_modes(model, q, None, dyn.released)[1]
                     if part.condition(J) > opts.repartition_cond:
@@ -484,10 +483,10 @@ def _advance(dyn: _Dynamics, part: _Partition | None, q: FloatArray, v: FloatArr
     rk4 = opts.integrator == "rk4"
     if opts.method == "mde":
         assert part is not None
-        q1, v1 = _step_mde(dyn, part, q, v, t, h, rk4)
+        q1, v1 = _step_mde(dyn, part, q, v, t, h, rk4, a)
     else:
-        q1, v1 = _step_explicit(dyn, q, v, t, h, rk4)
-    a1, lam1 = dyn.accel(q1, v1, t + h)
+        q1, v1 = _step_explicit(dyn, q, v, t, h, rk4, a)
+    a1, lam1 = dyn.accel(q1, v1, t + h, baumgarte=opts.method == "ede")
     return q1, v1, a1, lam1, 0
 
 
@@ -530,7 +529,7 @@ def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatAr
     q, v = _project(model, q, v, dyn.released)
     if part is not None and not part.fixed:
         part.choose(constraints_with_modes(model, q, None, dyn.released)[1])
-    a, lam = dyn.accel(q, v, t + h_event)
+    a, lam = dyn.accel(q, v, t + h_event, baumgarte=opts.method == "ede")
     events.append(ContactEvent(t + h_event, name, kind))
     return q, v, a, lam, t + h_event
 

@@ -14,7 +14,6 @@ from scipy.optimize import lsq_linear, minimize
 from linkage.results import SolverStatus
 from lowerlimb.distribution import (
     MAX_MUSCLE_STRESS_PA,
-    DistributionOptions,
     DistributionProblem,
     distribute_muscle_forces,
     distribute_over_frames,
@@ -23,8 +22,6 @@ from lowerlimb.gait import load_default_trial
 from lowerlimb.inverse_dynamics import limb_motion, spatial_inverse_dynamics
 from lowerlimb.loads import build_frame_problems
 from lowerlimb.model import build_limb_model
-
-SEED = 20240607
 
 
 @pytest.fixture(scope="module")
@@ -121,22 +118,6 @@ def test_every_stance_frame_is_converged_or_proved_infeasible(frames, case):
         else:
             assert r.violated_constraints, r.message
             assert np.max(np.abs(r.constraint_slack)) > 0.0
+    if case == "VI":    # the thin-sliver frames: OSQP's subproblem fails, interior point finishes
+        assert any("interior point" in r.message for r in seq.results if r.converged)
 
-
-def test_exhausted_sqp_is_finished_by_interior_point_at_the_same_optimum():
-    """max_iter=1: the SQP cannot finish a cold frame with a cone; the interior point does."""
-    rng = np.random.default_rng(SEED)
-    n, m = 16, 3
-    R = rng.normal(0.0, 0.03, (m, n))
-    A = rng.uniform(2e-4, 3e-3, n)
-    f0 = rng.uniform(0.0, 0.4, n) * A * MAX_MUSCLE_STRESS_PA
-    Gf = rng.normal(0.0, 1.0, (4, n))                  # polyhedral rows, slack at f0
-    p = DistributionProblem(muscle_names=[f"m{i}" for i in range(n)], pcsa_m2=A, A_eq=R,
-                            b_eq=R @ f0, G=Gf, h=Gf @ f0 + 10.0)
-    ref = distribute_muscle_forces(p).raise_if_failed()
-    res = distribute_muscle_forces(p, options=DistributionOptions(max_iter=1)).raise_if_failed()
-    assert "interior point" in res.message or res.qp_solves == 1
-    stat, prim = cubic_kkt_with_inequalities(p, np.asarray(res.forces_N))
-    assert stat < 1e-7 and prim < 1e-9
-    np.testing.assert_allclose(res.forces_N, ref.forces_N,
-                               atol=1e-6 * float(np.max(p.pcsa_m2) * MAX_MUSCLE_STRESS_PA))
