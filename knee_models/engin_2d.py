@@ -1,0 +1,565 @@
+"""The Engin-Moeinzadeh two-dimensional dynamic knee (seed 000 sections 3.3-3.4, seed 001), as data
+and a builder on :mod:`linkage`; every solution comes from :func:`linkage.simulate`,
+:func:`linkage.close_loops` and :func:`linkage.impact`.
+
+Frames (../shared/knee_parameters.md section 1.1). World = femoral frame F: x anterior, y proximal
+(along the femoral long axis), z lateral, origin at the mid-point of the epicondyles. The femoral
+profile y_F = f(x) is written with y_F measured *distally*, so its surface frame is F turned 180 deg
+about x. Tibial frame T: origin at the tibial centre of mass, u anterior, v proximal along the
+tibial long axis; the tibial plateau v = g(u). The tibia hangs on a planar joint ``"TF"`` whose
+variables are (x0, y0, theta): the pose of T in F (seed 000's x0, y0, theta). Knee flexion is
+``alpha = -theta`` (flexion carries the tibial mass centre posteriorly); full extension alpha = 0,
+hyperextension alpha < 0.
+
+Contact: femoral quartic on tibial quadratic (seed 004 eqs 6-7 in metres, the femur's last term
+x^4), a planar higher pair ``"TF_contact"`` whose conditions are seed 000 eqs 3.36-3.38; its
+parameters are the femoral contact abscissa x_c (``TF_contact.s1[0]``) and the tibial u_c
+(``TF_contact.s2[0]``). The contact is unilateral in every run here (it opens when its force
+would pull; it closes again with the restitution given, default 0: perfectly plastic).
+
+Ligaments: ACL, PCL, MCL, LCL, tension-only, in the two named set-ups of this module
+(:data:`ENGIN_MOEINZADEH_1983`, :data:`ENGIN_TUMER_1993`). Attachments start from the sagittal
+projection of Schutte's bundles (knee_parameters.md section 1.4, derived from seed 004; NOT
+Moeinzadeh's own numbers, which are not printed in any seed).
+
+Leg: m = 4 kg, centroidal I = 0.1 kg m^2 (seed 000 section 3.4, Engin & Tumer's impact study; an
+ASSUMPTION for the 1983 pulse runs, whose m and I are not printed).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+import linkage as lk
+from linkage.surfaces import PolynomialCurve
+
+FloatArray = NDArray[np.float64]
+
+#: Femoral profile y = f(x) [m] (femoral frame, y distal), seed 004 eq 7 with x^4 (section 1.1).
+FEMUR_COEFFS: tuple[float, ...] = (0.02778, -0.17135, -4.7673, -187.1483, -5944.2399)
+#: Tibial plateau v = g(u) [m] (tibial frame at the centre of mass), seed 004 eq 6.
+TIBIA_COEFFS: tuple[float, ...] = (0.14765, -0.03156, 0.74282)
+#: Tibial contact abscissa at full extension [m] (knee_parameters.md section 1.3: puts the tibial
+#: mass centre at (-29.9, -177.3) mm, the offset that reproduces Schutte's Table 5).
+U_C_FULL_EXTENSION_M = 0.0079
+#: Sensible domain of the femoral polynomial [m] (section 1.1: |f'| about 1.9 at the ends).
+FEMUR_DOMAIN_M = (-0.06, 0.04)
+
+PAIR = "TF_contact"
+JOINT = "TF"
+LIGAMENT_NAMES = ("ACL", "PCL", "MCL", "LCL")
+THETA = "TF.v2"                         # tangent coordinate of theta (linkage.coordinate_names)
+X_C = f"{PAIR}.s1[0]"
+MDE_INDEPENDENT = (THETA, X_C)          # seed 000: generalised coordinates theta and x_c
+
+
+# ====================================================================== data
+@dataclass(frozen=True, slots=True)
+class LigamentData:
+    """One 2D ligament. ``femur_xy`` [m]: origin in the femoral profile frame (x anterior, y
+    DISTAL, section 1.4); ``tibia_uv`` [m]: insertion in the tibial frame; ``K_N_per_m2``: the
+    quadratic-law constant (Crowninshield 750 A / l0^2, section 1.4); ``k_N``: Wismans stiffness
+    [N per unit strain] (90 A); ``strain_full_extension``: eps_je (Schutte Table 5, section 1.4)."""
+
+    name: str
+    femur_xy: tuple[float, float]
+    tibia_uv: tuple[float, float]
+    K_N_per_m2: float
+    k_N: float
+    strain_full_extension: float
+
+
+@dataclass(frozen=True, slots=True)
+class CalibrationRecord:
+    """How a set's cruciate attachments were obtained (see :func:`calibrate_cruciates`):
+    ``shifts_m`` maps 'ACL_femur', 'ACL_tibia', 'PCL_femur', 'PCL_tibia' to the antero-posterior
+    shift [m] applied to the section 1.4 point; ``objective_before`` / ``objective_after`` [m]:
+    rms distance of the cruciate crossing point from the contact normal along the reference path."""
+
+    method: str
+    target: str
+    shifts_m: Mapping[str, float]
+    objective_before_m: float
+    objective_after_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class LigamentSetup:
+    """A named ligament set-up. ``law``: 'quadratic' (F = K (L - L0)^2, L0 = the length at the
+    start configuration: every ligament exactly slack there, seed 000 section 3.3 on the 1983 model)
+    or 'wismans' (seed 000 eq 3.39, eps_b = ``transition_strain``, L0 = L_ext / (1 + eps_je) from the
+    full-extension configuration). ``start_tibial_contact_u_m``: the tibial contact abscissa of the
+    start configuration (the contact conditions leave one freedom at a given flexion)."""
+
+    name: str
+    law: str
+    ligaments: tuple[LigamentData, ...]
+    description: str
+    start_tibial_contact_u_m: float
+    transition_strain: float = 0.03
+    calibration: CalibrationRecord | None = None
+
+    def ligament(self, name: str) -> LigamentData:
+        for x in self.ligaments:
+            if x.name == name:
+                return x
+        raise lk.ModelError(f"unknown ligament {name!r}; known: {[x.name for x in self.ligaments]}")
+
+
+#: knee_parameters.md section 1.4, "recommended default 2D data set" [derived from seed 004]:
+#: femur (x, y) with y distal, tibia (u, v), eps at full extension, K [N/m^2], k [N/strain].
+SCHUTTE_2D_LIGAMENTS: tuple[LigamentData, ...] = (
+    LigamentData("ACL", (-0.0359, 0.0052), (0.0035, 0.1477), 1.2e8, 9000.0, 0.05),
+    LigamentData("PCL", (-0.0369, 0.0102), (-0.0250, 0.1427), 1.2e8, 14400.0, -0.01),
+    LigamentData("MCL", (-0.0304, 0.0002), (-0.0005, 0.1027), 2.0e7, 13500.0, 0.01),
+    LigamentData("LCL", (-0.0399, 0.0052), (-0.0250, 0.1127), 1.1e7, 4500.0, 0.05),
+)
+
+#: Start tibial contact abscissa at 55 deg [m]: the plateau's lowest point g'(u) = 0 (ASSUMED;
+#: the seeds give no start position, and with every ligament slack at 55 deg it is a free choice).
+U_C_PLATEAU_BOTTOM_M = -TIBIA_COEFFS[1] / (2.0 * TIBIA_COEFFS[2])
+
+ENGIN_MOEINZADEH_1983 = LigamentSetup(
+    name="engin_moeinzadeh_1983",
+    law="quadratic",
+    ligaments=SCHUTTE_2D_LIGAMENTS,
+    description=("After Engin & Moeinzadeh 1983 (seed 001; seed 000 section 3.3): quadratic law, every "
+                 "ligament exactly at its slack length at 55 deg flexion, simulation started there. "
+                 "Attachments and K: knee_parameters.md section 1.4 (sagittal projection of Schutte's "
+                 "seed 004 bundles, Crowninshield K = 750 A / l0^2) - not Moeinzadeh's own numbers."),
+    start_tibial_contact_u_m=U_C_PLATEAU_BOTTOM_M,
+)
+
+
+# ====================================================================== geometry
+def _poly(c: Sequence[float]) -> np.polynomial.Polynomial:
+    return np.polynomial.Polynomial(tuple(c))
+
+
+def contact_configuration(theta_rad: float, u_c_m: float) -> tuple[float, float, float]:
+    """The contact configuration at planar-joint angle ``theta_rad`` [rad] (= -flexion) with the
+    tibial contact abscissa ``u_c_m`` [m]: seed 000 eqs 3.36-3.38 read in this module's frames
+    (tangents parallel, points coincident). Returns (x_c, x0, y0) [m].
+
+    This is the closed-form start guess handed to :func:`linkage.close_loops` (a scalar root in
+    x_c, found by bisection on the femoral domain).
+
+    Raises
+    ------
+    linkage.ModelError
+        No femoral point in :data:`FEMUR_DOMAIN_M` has the required slope.
+    """
+    f, g = _poly(FEMUR_COEFFS), _poly(TIBIA_COEFFS)
+    df, dg = f.deriv(), g.deriv()
+    target = theta_rad + math.atan(float(dg(u_c_m)))
+
+    def h(x: float) -> float:      # femoral tangent in world: (1, -f'(x))
+        return math.atan(-float(df(x))) - target
+
+    lo, hi = FEMUR_DOMAIN_M
+    if h(lo) * h(hi) > 0:
+        raise lk.ModelError(f"no femoral contact point with tangent angle {math.degrees(target):.2f} deg "
+                            f"in x in {FEMUR_DOMAIN_M} m")
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if h(lo) * h(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    x_c = 0.5 * (lo + hi)
+    c, s = math.cos(theta_rad), math.sin(theta_rad)
+    gu = float(g(u_c_m))
+    x0 = x_c - (c * u_c_m - s * gu)
+    y0 = -float(f(x_c)) - (s * u_c_m + c * gu)
+    return x_c, x0, y0
+
+
+def _femur_world(xy: tuple[float, float]) -> FloatArray:
+    return np.array([xy[0], -xy[1], 0.0])          # femoral y distal -> world y proximal
+
+
+def _tibia_world(uv: tuple[float, float], x0: float, y0: float, theta: float) -> FloatArray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([x0 + c * uv[0] - s * uv[1], y0 + s * uv[0] + c * uv[1], 0.0])
+
+
+def ligament_lengths_at(setup: LigamentSetup, flexion_deg: float, u_c_m: float) -> dict[str, float]:
+    """Straight-line lengths [m] of the set's ligaments at the contact configuration of
+    ``flexion_deg`` [deg] with tibial contact abscissa ``u_c_m`` [m]."""
+    th = -math.radians(flexion_deg)
+    _, x0, y0 = contact_configuration(th, u_c_m)
+    return {L.name: float(np.linalg.norm(_tibia_world(L.tibia_uv, x0, y0, th) - _femur_world(L.femur_xy)))
+            for L in setup.ligaments}
+
+
+def slack_lengths(setup: LigamentSetup, start_flexion_deg: float = 55.0) -> dict[str, float]:
+    """Slack lengths L0 [m] by the set's rule: 'quadratic' - the length at the start configuration
+    (``start_flexion_deg``, ``setup.start_tibial_contact_u_m``); 'wismans' - L_ext / (1 + eps_je),
+    L_ext at full extension with u_c = :data:`U_C_FULL_EXTENSION_M` (seed 000 eq 3.39c)."""
+    if setup.law == "quadratic":
+        return ligament_lengths_at(setup, start_flexion_deg, setup.start_tibial_contact_u_m)
+    if setup.law == "wismans":
+        ext = ligament_lengths_at(setup, 0.0, U_C_FULL_EXTENSION_M)
+        return {L.name: ext[L.name] / (1.0 + L.strain_full_extension) for L in setup.ligaments}
+    raise lk.ModelError(f"unknown ligament law {setup.law!r}; known: ['quadratic', 'wismans']")
+
+
+# ====================================================================== builder
+@dataclass(frozen=True, slots=True)
+class EnginKnee:
+    """A built knee: the frozen ``linkage`` description and its compiled ``model``; ``q0`` (nq,)
+    the closed start configuration at ``start_flexion_deg``; ``slack_lengths_m`` per ligament;
+    ``closure_residual`` max |Phi(q0)|."""
+
+    setup: LigamentSetup
+    linkage: lk.Linkage
+    model: lk.Model
+    q0: FloatArray
+    start_flexion_deg: float
+    slack_lengths_m: Mapping[str, float]
+    mass_kg: float
+    inertia_kg_m2: float
+    closure_residual: float
+
+    def __post_init__(self) -> None:
+        self.q0.setflags(write=False)
+
+
+def _knee_linkage(setup: LigamentSetup, slack: Mapping[str, float], *, mass_kg: float, inertia_kg_m2: float,
+                  gravity: bool, extra_elements: Sequence[object] = (), impact_offset_m: float = 0.25
+                  ) -> lk.Linkage:
+    b = lk.LinkageBuilder(f"engin_2d_{setup.name}")
+    b.add_body("femur", ground=True)
+    # I about z is the sagittal inertia; the out-of-plane values only keep the 3x3 regular.
+    b.add_body("tibia", mass=mass_kg, com=(0.0, 0.0, 0.0), inertia=[inertia_kg_m2, inertia_kg_m2, inertia_kg_m2])
+    b.add_joint(JOINT, "planar", "femur", "tibia", frame1=lk.Pose.identity(), frame2=lk.Pose.identity())
+    flip = lk.Pose(np.diag([1.0, -1.0, -1.0]), np.zeros(3))       # femoral profile frame: y distal
+    b.add_higher_pair(PAIR, "femur", PolynomialCurve(FEMUR_COEFFS, outward=1), "tibia",
+                      PolynomialCurve(TIBIA_COEFFS, outward=1), frame1=flip,
+                      params1=(-0.022,), params2=(U_C_FULL_EXTENSION_M,))
+    b.add_point("tibia_com", "tibia", (0.0, 0.0, 0.0))
+    b.add_point("impact_point", "tibia", (0.0, -impact_offset_m, 0.0))
+    for L in setup.ligaments:
+        b.add_point(f"{L.name}_femur", "femur", _femur_world(L.femur_xy))
+        b.add_point(f"{L.name}_tibia", "tibia", (L.tibia_uv[0], L.tibia_uv[1], 0.0))
+        if setup.law == "quadratic":
+            law: object = lk.QuadraticLaw(L.K_N_per_m2, slack[L.name])
+        else:
+            law = lk.ParabolicLinearLaw(L.k_N, slack[L.name], transition_strain=setup.transition_strain)
+        b.add_element(lk.Ligament(L.name, f"{L.name}_femur", f"{L.name}_tibia", law))
+    for e in extra_elements:
+        b.add_element(e)
+    if gravity:
+        b.set_gravity((0.0, -9.81, 0.0))                           # femur vertical, y proximal
+    return b.build()
+
+
+def start_configuration(model: lk.Model, flexion_deg: float, u_c_m: float) -> tuple[FloatArray, float]:
+    """Closed configuration (nq,) of a built knee at ``flexion_deg`` [deg] with the tibial contact
+    at ``u_c_m`` [m]: the closed-form guess of :func:`contact_configuration`, polished by
+    :func:`linkage.close_loops`. Returns (q, max |Phi|).
+
+    Raises
+    ------
+    linkage.ClosureError
+        The closure did not converge.
+    """
+    th = -math.radians(flexion_deg)
+    x_c, x0, y0 = contact_configuration(th, u_c_m)
+    c, s = math.cos(th), math.sin(th)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    q_guess = lk.configuration_from_body_poses(model, {"tibia": (R, np.array([x0, y0, 0.0]))},
+                                               {PAIR: np.array([x_c, u_c_m])})
+    res = lk.close_loops(model, q_guess).raise_if_failed()
+    return np.array(res.q), float(np.max(np.abs(res.residual))) if res.residual.size else 0.0
+
+
+def build_knee(setup: LigamentSetup | None = None, *, start_flexion_deg: float = 55.0, mass_kg: float = 4.0,
+               inertia_kg_m2: float = 0.1, gravity: bool = False, extra_elements: Sequence[object] = (),
+               impact_offset_m: float = 0.25) -> EnginKnee:
+    """Build the 2D knee with a ligament set-up.
+
+    Parameters
+    ----------
+    setup : LigamentSetup, optional
+        Default :data:`ENGIN_MOEINZADEH_1983`.
+    start_flexion_deg : float
+        Start flexion [deg] (seed 000/001: 55); the quadratic set's slack lengths are taken here.
+    mass_kg, inertia_kg_m2 : float
+        Lower-leg mass [kg] and centroidal sagittal inertia [kg m^2] (default 4, 0.1: seed 000
+        section 3.4, assumed for the pulse runs too).
+    gravity : bool
+        Gravity -9.81 m/s^2 along the femoral long axis (femur vertical); default off.
+    extra_elements : sequence
+        Further force elements (time loads on the points 'tibia_com', 'impact_point').
+    impact_offset_m : float
+        Distance [m] of 'impact_point' below the mass centre along the tibial axis (seed 000: 0.25).
+
+    Returns
+    -------
+    EnginKnee
+
+    Raises
+    ------
+    linkage.ModelError
+        Bad mass / inertia / law; linkage.ClosureError if the start does not close.
+    """
+    setup = ENGIN_MOEINZADEH_1983 if setup is None else setup
+    if not (math.isfinite(start_flexion_deg) and -10.0 <= start_flexion_deg <= 120.0):
+        raise lk.ModelError(f"start flexion must lie in [-10, 120] deg, got {start_flexion_deg!r}")
+    slack = slack_lengths(setup, start_flexion_deg)
+    lin = _knee_linkage(setup, slack, mass_kg=mass_kg, inertia_kg_m2=inertia_kg_m2, gravity=gravity,
+                        extra_elements=extra_elements, impact_offset_m=impact_offset_m)
+    model = lin.compile()
+    q0, r = start_configuration(model, start_flexion_deg, setup.start_tibial_contact_u_m)
+    return EnginKnee(setup, lin, model, q0, float(start_flexion_deg), dict(slack), float(mass_kg),
+                     float(inertia_kg_m2), r)
+
+
+def flexion_deg_of(model: lk.Model, q: FloatArray) -> float:
+    """Knee flexion [deg] at q: -theta of the planar joint."""
+    return -math.degrees(float(lk.joint_values(model, q)[JOINT][2]))
+
+
+# ====================================================================== pulse response
+SHAPES = ("rectangular", "exp-sine")
+
+
+def pulse_waveform(shape: str, amplitude_N: float, duration_s: float) -> object:
+    """The external pulse: 'rectangular' (:class:`linkage.RectangularPulse`) or 'exp-sine'
+    (:class:`linkage.DecayingSinePulse`, ASSUMED form A exp(-t / (t0 / 2)) sin(pi t / t0) on
+    [0, t0]: the seeds do not print the envelope, knee_parameters.md section 1.5).
+
+    Raises
+    ------
+    linkage.ModelError
+        Unknown shape or non-positive duration.
+    """
+    if shape == "rectangular":
+        return lk.RectangularPulse(float(amplitude_N), float(duration_s))
+    if shape in ("exp-sine", "exp_sine", "decaying-sine"):
+        return lk.DecayingSinePulse(float(amplitude_N), float(duration_s))
+    raise lk.ModelError(f"unknown pulse shape {shape!r}; known: {list(SHAPES)}")
+
+
+@dataclass(frozen=True, slots=True)
+class OpenInterval:
+    """The joint open (tibia in free flight) from ``t_open_s`` to ``t_close_s`` [s] (None: still
+    open at the end of the run)."""
+
+    t_open_s: float
+    t_close_s: float | None
+
+
+@dataclass(frozen=True, slots=True)
+class PulseResponse:
+    """Response of the knee to one pulse (series all shape (n,), SI units and degrees where named).
+
+    ``flexion_deg``: knee flexion (negative = hyperextension); ``contact_force_N``: normal
+    tibio-femoral force (compressive positive, 0 while open); ``ligament_force_N`` /
+    ``ligament_length_m``: mapping ligament -> series; ``femoral_contact_x_m`` /
+    ``tibial_contact_u_m``: contact abscissae on each profile (last contact values while open);
+    peaks; ``max_extension_deg``: largest extension swept from the start (start flexion - least
+    flexion); ``max_hyperextension_deg``: largest hyperextension reached (0 if none);
+    ``turning_point_s``: first time the flexion rate changes sign from extension to flexion
+    (None if not reached); ``events``, ``open_intervals``: unilateral contact openings/closings;
+    ``min_contact_force_N``: the least normal force recorded while closed (never negative beyond
+    round-off: a tensile force opens the joint); ``status``, ``message``, ``wall_time_s``,
+    ``steps``, ``newton_iterations`` (total, newmark), ``max_closure_residual``."""
+
+    setup: str
+    shape: str
+    amplitude_N: float
+    duration_s: float
+    method: str
+    integrator: str
+    dt_s: float
+    t_s: FloatArray
+    flexion_deg: FloatArray
+    contact_force_N: FloatArray
+    ligament_force_N: Mapping[str, FloatArray]
+    ligament_length_m: Mapping[str, FloatArray]
+    femoral_contact_x_m: FloatArray
+    tibial_contact_u_m: FloatArray
+    tibia_com_m: FloatArray
+    peak_contact_force_N: float
+    peak_ligament_force_N: Mapping[str, float]
+    max_extension_deg: float
+    max_hyperextension_deg: float
+    turning_point_s: float | None
+    events: tuple[lk.ContactEvent, ...]
+    open_intervals: tuple[OpenInterval, ...]
+    min_contact_force_N: float
+    max_closure_residual: float
+    steps: int
+    newton_iterations: int
+    wall_time_s: float
+    status: lk.SolverStatus
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        for a in (self.t_s, self.flexion_deg, self.contact_force_N, self.femoral_contact_x_m,
+                  self.tibial_contact_u_m, self.tibia_com_m, *self.ligament_force_N.values(),
+                  *self.ligament_length_m.values()):
+            a.setflags(write=False)
+
+    @property
+    def converged(self) -> bool:
+        return self.status is lk.SolverStatus.CONVERGED
+
+    def raise_if_failed(self) -> "PulseResponse":
+        if not self.converged:
+            raise lk.ConvergenceError(self.message, self)
+        return self
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready mapping (the keys of ``arthrolab knee pulse --json``)."""
+        return {
+            "setup": self.setup, "shape": self.shape, "amplitude_N": self.amplitude_N,
+            "duration_s": self.duration_s, "method": self.method, "integrator": self.integrator,
+            "dt_s": self.dt_s, "t_s": self.t_s.tolist(), "flexion_deg": self.flexion_deg.tolist(),
+            "contact_force_N": self.contact_force_N.tolist(),
+            "ligament_force_N": {k: v.tolist() for k, v in self.ligament_force_N.items()},
+            "ligament_length_m": {k: v.tolist() for k, v in self.ligament_length_m.items()},
+            "femoral_contact_x_m": self.femoral_contact_x_m.tolist(),
+            "tibial_contact_u_m": self.tibial_contact_u_m.tolist(),
+            "peak_contact_force_N": self.peak_contact_force_N,
+            "peak_ligament_force_N": dict(self.peak_ligament_force_N),
+            "max_extension_deg": self.max_extension_deg, "max_hyperextension_deg": self.max_hyperextension_deg,
+            "turning_point_s": self.turning_point_s,
+            "events": [{"t_s": e.t, "pair": e.pair, "kind": e.kind} for e in self.events],
+            "open_intervals": [{"t_open_s": o.t_open_s, "t_close_s": o.t_close_s} for o in self.open_intervals],
+            "min_contact_force_N": self.min_contact_force_N,
+            "max_closure_residual": self.max_closure_residual, "steps": self.steps,
+            "newton_iterations": self.newton_iterations, "wall_time_s": self.wall_time_s,
+            "status": self.status.value, "message": self.message,
+        }
+
+
+def _open_intervals(events: Sequence[lk.ContactEvent]) -> tuple[OpenInterval, ...]:
+    out: list[OpenInterval] = []
+    t_open: float | None = None
+    for e in events:
+        if e.pair != PAIR:
+            continue
+        if e.kind == "release" and t_open is None:
+            t_open = e.t
+        elif e.kind == "engage" and t_open is not None:
+            out.append(OpenInterval(t_open, e.t))
+            t_open = None
+    if t_open is not None:
+        out.append(OpenInterval(t_open, None))
+    return tuple(out)
+
+
+def simulation_options(method: str = "mde", integrator: str = "rk4", *, restitution: float = 0.0,
+                       newton_tol: float = 1e-4) -> lk.SimulationOptions:
+    """Options of every run here: the contact unilateral; mde on (theta, x_c) as in seed 000;
+    newmark with seed 001's 0.01 % increment tolerance."""
+    return lk.SimulationOptions(method=method, integrator=integrator, unilateral=(PAIR,),
+                                restitution=restitution, newton_tol=newton_tol,
+                                independent=MDE_INDEPENDENT if method == "mde" else None)
+
+
+def response_from_result(knee: EnginKnee, res: lk.SimulationResult, *, shape: str = "", amplitude_N: float = 0.0,
+                         duration_s: float = 0.0, dt_s: float = 0.0) -> PulseResponse:
+    """Post-process a :class:`linkage.SimulationResult` of a built knee (model ``res.model``)."""
+    model = res.model if res.model is not None else knee.model
+    n = len(res.t)
+    flex = np.empty(n)
+    xc = np.empty(n)
+    uc = np.empty(n)
+    com = np.empty((n, 2))
+    forces = {L: np.empty(n) for L in LIGAMENT_NAMES}
+    lengths = {L: np.empty(n) for L in LIGAMENT_NAMES}
+    for i, (t, q, v) in enumerate(zip(res.t, res.q, res.v)):
+        jv = lk.joint_values(model, q)[JOINT]
+        flex[i] = -math.degrees(float(jv[2]))
+        com[i] = jv[:2]
+        cp = lk.contact_parameters(model, q)[PAIR]
+        xc[i], uc[i] = float(cp[0][0]), float(cp[1][0])
+        for e in lk.evaluate_loads(model, q, v, wrenches=False, t=float(t)).elements:
+            if e.name in forces:
+                forces[e.name][i] = float(e.force)            # type: ignore[arg-type]
+                lengths[e.name][i] = float(e.length)          # type: ignore[arg-type]
+    N = np.array(res.contact_forces[PAIR], dtype=float)
+    opens = _open_intervals(res.events)
+    closed = np.ones(n, dtype=bool)
+    for o in opens:
+        closed &= ~((res.t > o.t_open_s) & ((res.t < o.t_close_s) if o.t_close_s is not None else True))
+    rate = np.diff(flex)
+    turning = None
+    ext = np.nonzero(rate < 0)[0]
+    if ext.size:
+        after = np.nonzero(rate[ext[0]:] > 0)[0]
+        if after.size:
+            turning = float(res.t[ext[0] + after[0]])
+    start = float(flex[0])
+    return PulseResponse(
+        knee.setup.name, shape, float(amplitude_N), float(duration_s), res.method, res.integrator, float(dt_s),
+        np.array(res.t), flex, N, forces, lengths, xc, uc, com,
+        float(np.max(N)), {k: float(np.max(v)) for k, v in forces.items()},
+        float(start - np.min(flex)), float(max(0.0, -np.min(flex))), turning, tuple(res.events), opens,
+        float(np.min(N[closed])) if np.any(closed) else 0.0, res.max_closure_residual, int(res.steps),
+        int(np.sum(res.newton_iterations)), float(res.wall_time_s), res.status, res.message)
+
+
+def pulse_response(setup: LigamentSetup | None = None, *, shape: str = "rectangular", amplitude_N: float = 100.0,
+                   duration_s: float = 0.15, t_end_s: float | None = None, method: str = "mde",
+                   integrator: str = "rk4", dt_s: float = 1e-4, start_flexion_deg: float = 55.0,
+                   mass_kg: float = 4.0, inertia_kg_m2: float = 0.1, gravity: bool = False,
+                   restitution: float = 0.0, output_every: int = 1) -> PulseResponse:
+    """Response to an external pulse through the tibial mass centre, perpendicular to the tibial
+    long axis, pushing anteriorly (it extends the knee), from rest at ``start_flexion_deg``
+    (seed 000 section 3.3, seed 001 Figs 5-9).
+
+    Parameters
+    ----------
+    setup : LigamentSetup, optional
+        Default :data:`ENGIN_MOEINZADEH_1983`.
+    shape : {'rectangular', 'exp-sine'}
+    amplitude_N : float
+        Pulse amplitude [N] (seeds: 20-180).
+    duration_s : float
+        Pulse duration [s] (seeds: 0.05, 0.10, 0.15).
+    t_end_s : float, optional
+        Length of the run [s] (default: the pulse duration).
+    method, integrator : str
+        'newmark' | 'ede' | 'mde' and 'euler' | 'rk4' (see :func:`linkage.simulate`).
+    dt_s : float
+        Time step [s] (seed 001: 1e-4).
+    start_flexion_deg, mass_kg, inertia_kg_m2, gravity
+        See :func:`build_knee`.
+    restitution : float
+        Coefficient at re-contact after a separation (default 0: perfectly plastic).
+    output_every : int
+        Keep every n-th step in the series.
+
+    Returns
+    -------
+    PulseResponse
+        With ``status`` from the simulation (a failed run returns its history so far).
+
+    Raises
+    ------
+    linkage.ModelError
+        Unknown shape / method / integrator, non-positive amplitude, duration or step.
+    """
+    setup = ENGIN_MOEINZADEH_1983 if setup is None else setup
+    if not (math.isfinite(amplitude_N) and amplitude_N > 0):
+        raise lk.ModelError(f"pulse amplitude must be positive, got {amplitude_N!r} N")
+    wave = pulse_waveform(shape, amplitude_N, duration_s)
+    load = lk.TimeForce("pulse", "tibia_com", wave, (1.0, 0.0, 0.0), frame="body")   # type: ignore[arg-type]
+    knee = build_knee(setup, start_flexion_deg=start_flexion_deg, mass_kg=mass_kg, inertia_kg_m2=inertia_kg_m2,
+                      gravity=gravity, extra_elements=(load,))
+    t_end = duration_s if t_end_s is None else t_end_s
+    opts = dataclasses.replace(simulation_options(method, integrator, restitution=restitution),
+                               output_every=int(output_every))
+    res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts)
+    return response_from_result(knee, res, shape=shape, amplitude_N=amplitude_N, duration_s=duration_s, dt_s=dt_s)
