@@ -54,6 +54,19 @@ def document(model: str) -> dict[str, Any]:
                         "mobility": s.mobility, "status": s.status.value, "compressed": list(s.removed)}
                         for s in lp.tension_only.steps],
                     deck_warnings=list(lp.deck_warnings))
+        h = imp_knee.held_analysis(deck)
+        base["imp_hold"] = {
+            "note": "IMP-style resolution: the free (singular) coordinate held as IMP holds an FGC; "
+                    "every number below carries that hold",
+            "hold_joint": h.hold_joint, "holding_torque_lbf_in": h.hold_torque_lbf_in,
+            "imp_rule_joint": h.imp_rule_joint, "status": h.status,
+            "ligament_force": {"L": h.preload_family["J=0"]["L"], "M": h.preload_family["J=0"]["M"],
+                               "J": None, "K": None},
+            "preload_family": {k: dict(v) for k, v in h.preload_family.items()},
+            "least_preload_member": h.min_preload,
+            "contacts_compressive_for_J_at_least_lbf": max(h.contact_compressive_from.values()),
+            "removal_sequence": list(h.removal_sequence), "removal_steps": list(h.removal_steps),
+            "final_status": h.final_status}
     elif model == "rigid":
         r = imp_knee.rigid_analysis(deck)
         base.update(links=r.links, joints=r.joints, loops=r.loops, grubler_spatial=r.grubler_spatial,
@@ -74,6 +87,22 @@ def document(model: str) -> dict[str, Any]:
                                       "ligament_force": dict(x.ligament_force),
                                       "tibia_rotation_deg": x.tibia_rotation_deg}
                                      for x in imp_knee.stiffness_sweep(deck)])
+    elif model == "anatomical":
+        from . import imp_anatomical
+        a = imp_anatomical.anatomical_analysis()
+        p = a.path
+        base.update(units={"length": "mm", "angle": "deg"}, links=a.links, joints=a.joints, loops=a.loops,
+                    grubler_spatial=a.grubler_spatial, eq1=a.eq1, mobility=a.mobility, singular=a.singular,
+                    ligament_length_mm=dict(a.ligament_length_mm), slack_mobility=dict(a.slack_mobility),
+                    slack_gap_first_step_mm=dict(a.slack_gap_first_step_mm),
+                    removal_sequence=[a.slack_ligament] if a.slack_ligament else [],
+                    ligament_force={}, contact_force={}, joint_reactions={},
+                    contact_points_mm=dict(a.contact_points_mm), status=a.status,
+                    path=None if p is None else {"released": p.slack, "flexion_deg": list(p.flexion_deg),
+                                                 "tibial_rotation_deg": list(p.rotation_deg),
+                                                 "ap_translation_mm": list(p.ap_mm),
+                                                 "released_gap_mm": list(p.slack_gap_mm),
+                                                 "status": p.status, "reason": p.reason})
     else:
         raise ValueError(f"unknown model {model!r}")
     return base
@@ -101,6 +130,6 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     knee = sub.add_parser("knee", help="classic knee models of the source documents")
     ksub = knee.add_subparsers(dest="knee_command", required=True, metavar="MODEL")
     p = ksub.add_parser("imp", help="the IMP knee linkage of seed 003 (repaired appendix deck)")
-    p.add_argument("--model", choices=("lower-pair", "rigid", "flexible"), default="lower-pair")
+    p.add_argument("--model", choices=("lower-pair", "rigid", "flexible", "anatomical"), default="lower-pair")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
     p.set_defaults(func=cmd_imp)

@@ -468,8 +468,11 @@ def simulation_options(method: str = "mde", integrator: str = "rk4", *, restitut
 
 
 def response_from_result(knee: EnginKnee, res: lk.SimulationResult, *, shape: str = "", amplitude_N: float = 0.0,
-                         duration_s: float = 0.0, dt_s: float = 0.0) -> PulseResponse:
-    """Post-process a :class:`linkage.SimulationResult` of a built knee (model ``res.model``)."""
+                         duration_s: float = 0.0, dt_s: float = 0.0, t_end_s: float | None = None) -> PulseResponse:
+    """Post-process a :class:`linkage.SimulationResult` of a built knee (model ``res.model``).
+
+    A run that reports success but stopped short of ``t_end_s`` (events chattering at one instant:
+    see the module notes) is returned with status MAX_ITER and a message saying so."""
     model = res.model if res.model is not None else knee.model
     n = len(res.t)
     flex = np.empty(n)
@@ -501,13 +504,18 @@ def response_from_result(knee: EnginKnee, res: lk.SimulationResult, *, shape: st
         if after.size:
             turning = float(res.t[ext[0] + after[0]])
     start = float(flex[0])
+    status, message = res.status, res.message
+    if t_end_s is not None and status is lk.SolverStatus.CONVERGED and res.t[-1] < t_end_s - 1e-9:
+        status = lk.SolverStatus.MAX_ITER
+        message = (f"run stopped at t = {res.t[-1]:.6g} s before t_end = {t_end_s:.6g} s after "
+                   f"{len(res.events)} contact events (open/close chattering at one instant)")
     return PulseResponse(
         knee.setup.name, shape, float(amplitude_N), float(duration_s), res.method, res.integrator, float(dt_s),
         np.array(res.t), flex, N, forces, lengths, xc, uc, com,
         float(np.max(N)), {k: float(np.max(v)) for k, v in forces.items()},
         float(start - np.min(flex)), float(max(0.0, -np.min(flex))), turning, tuple(res.events), opens,
         float(np.min(N[closed])) if np.any(closed) else 0.0, res.max_closure_residual, int(res.steps),
-        int(np.sum(res.newton_iterations)), float(res.wall_time_s), res.status, res.message)
+        int(np.sum(res.newton_iterations)), float(res.wall_time_s), status, message)
 
 
 def pulse_response(setup: LigamentSetup | None = None, *, shape: str = "rectangular", amplitude_N: float = 100.0,
@@ -562,4 +570,5 @@ def pulse_response(setup: LigamentSetup | None = None, *, shape: str = "rectangu
     opts = dataclasses.replace(simulation_options(method, integrator, restitution=restitution),
                                output_every=int(output_every))
     res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts)
-    return response_from_result(knee, res, shape=shape, amplitude_N=amplitude_N, duration_s=duration_s, dt_s=dt_s)
+    return response_from_result(knee, res, shape=shape, amplitude_N=amplitude_N, duration_s=duration_s, dt_s=dt_s,
+                                t_end_s=t_end)

@@ -272,6 +272,140 @@ def lower_pair_analysis(deck: Deck | None = None) -> LowerPairAnalysis:
                              tuple(deck.warnings), status)
 
 
+# ---------------------------------------------------------------------- IMP-style hold
+def free_coordinate(model: linkage.Model, q: FloatArray, lk: linkage.Linkage) -> tuple[str, float, str]:
+    """The coordinate IMP would hold for the first-order freedom at ``q``: the one-variable joint
+    with the largest rate along the last right singular vector of Phi_q (IMP_LANGUAGE 3.5: the
+    FGC that keeps the dependent rates smallest; DATA POSITION takes one-variable joints only).
+    Returns (joint, its rate relative to the largest rate of any joint variable, the joint of that
+    largest variable). IMP's unrestricted rule would pick a ligament sphere variable (JT11 / JT13),
+    whose held torque would bend the ligament link; we hold the revolute instead."""
+    v = np.linalg.svd(linkage.constraint_jacobian(model, q))[2][-1]
+    names = [j.name for j in lk.joints]
+    _, D, _ = linkage.joint_variable_rows(model, q, names)
+    rates = np.abs(D @ v)
+    owner = [j.name for j in lk.joints for _ in range(j.type.dof)]
+    one = [i for i, n in enumerate(owner) if lk.joint(n).type.dof == 1]
+    best = max(one, key=lambda i: rates[i])
+    return owner[best], float(rates[best] / rates.max()), owner[int(np.argmax(rates))]
+
+
+@dataclass(frozen=True)
+class HeldAnalysis:
+    """The deck's force analysis with the singular coordinate held as IMP holds an FGC (every
+    number here carries that hold; see :func:`held_analysis`). Forces [lbf], torque [lbf in]."""
+
+    hold_joint: str
+    hold_rate: float
+    imp_rule_joint: str
+    hold_torque_lbf_in: float | None
+    forces: KneeForces
+    preload_family: Mapping[str, Mapping[str, float | None]]
+    preload_slope: Mapping[str, float]
+    min_preload: str
+    contact_compressive_from: Mapping[str, float]
+    removal_sequence: tuple[str, ...]
+    removal_steps: tuple[Mapping[str, Any], ...]
+    final_status: str
+    status: str
+
+
+def held_analysis(deck: Deck | None = None) -> HeldAnalysis:
+    """PRINT/FORCE(ALL) of the deck with the free coordinate (:func:`free_coordinate`) held.
+
+    With the hold, the tibia's out-of-plane balance (F_z, M_x, M_y) is carried by L, M and the
+    hold alone (J, K and both contact normals lie in z = 0), so L, M and the holding torque are
+    determinate; J, K and the two contact forces keep one statically indeterminate parameter, a
+    self-stress of the four coplanar lines (a preload: both collaterals in tension, both contacts
+    in compression). ``preload_family`` gives its two ends, from the determinate analyses with J
+    and with K removed (same hold): every admissible set is (J=0 end) + p (K=0 end - J=0 end).
+    The removal sequence follows seed 003 under the same hold: round 1 removes the determinate
+    ligaments in compression (J, K can always be made tensile by the preload), later rounds use
+    :func:`linkage.tension_only_static_forces` with the hold."""
+    deck = deck or read_knee_deck()
+    model, q = lower_pair_model(deck)
+    hold, rate, imp_joint = free_coordinate(model, q, deck.linkage)
+    full = _forces(model, q, LIGAMENTS, (hold,))
+    poses = linkage.body_poses(model, q)
+    ends: dict[str, dict[str, float | None]] = {}
+    torque = None
+    for gone in ("J", "K"):
+        m1 = linkage.compile_linkage(_without(deck.linkage, (gone,)))
+        q1 = linkage.configuration_from_body_poses(m1, poses)
+        f = _forces(m1, q1, tuple(x for x in LIGAMENTS if x != gone), (hold,))
+        row: dict[str, float | None] = {gone: 0.0, **f.ligament_force, **f.contact_force}
+        row["tibia_residual"] = f.tibia_residual
+        ends[f"{gone}=0"] = row
+        if f.result is not None and f.status == "converged":
+            torque = f.result.input_forces[hold][0] / (FORCE_UNIT_N * LENGTH_UNIT_M)
+    a, b = ends["J=0"], ends["K=0"]
+    keys = ("J", "K", "x0", "x2")
+    slope = {k2: float(b[k2] - a[k2]) for k2 in keys}            # type: ignore[operator]
+    # the member with the least preload that keeps J, K >= 0: the end whose removed ligament
+    # reaches zero first as the preload is lowered
+    min_end = "J=0" if float(a["K"]) >= 0 else "K=0"             # type: ignore[arg-type]
+    base = ends[min_end]
+    # parameter p along the family (p = 0: J = 0 end, p = 1: K = 0 end): the J tension at which
+    # each contact force reaches zero (above it the contact is compressive when slope J < 0 ...)
+    comp_from: dict[str, float] = {}
+    for c in ("x0", "x2"):
+        p_c = -float(a[c]) / slope[c] if slope[c] else math.inf      # type: ignore[arg-type]
+        comp_from[c] = float(a["J"]) + p_c * slope["J"]               # type: ignore[arg-type]
+    compressed = tuple(x for x in ("L", "M") if a[x] is not None and float(a[x]) < 0)  # type: ignore[arg-type]
+    steps: list[dict[str, Any]] = [{"links": list(LIGAMENTS), "hold": hold, "tensions_lbf": {
+        "J": None, "K": None, "L": a["L"], "M": a["M"]}, "mobility": linkage.mobility(
+        model, q, linkage.MobilityOptions(rank_rtol=DECK_RANK_RTOL)).mobility, "status": full.status,
+        "compressed": list(compressed)}]
+    final = full.status
+    if compressed:
+        lk2 = _without(deck.linkage, compressed)
+        m2 = linkage.compile_linkage(lk2)
+        q2 = linkage.configuration_from_body_poses(m2, poses)
+        rest = tuple(x for x in LIGAMENTS if x not in compressed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            t2 = linkage.tension_only_static_forces(lk2, q2, rest, (hold,))
+        for st in t2.steps:
+            steps.append({"links": list(st.links), "hold": hold, "tensions_lbf": {
+                k2: None if v is None else v / FORCE_UNIT_N for k2, v in st.tensions.items()},
+                "mobility": linkage.mobility(m2, q2, linkage.MobilityOptions(rank_rtol=DECK_RANK_RTOL)).mobility,
+                "status": st.status.value, "compressed": list(st.removed), "message": t2.message})
+        final = t2.status.value
+        compressed = compressed + tuple(t2.removed)
+    return HeldAnalysis(hold, rate, imp_joint, torque, full, ends, slope, min_end, comp_from, compressed,
+                        tuple(steps), final, full.status)
+
+
+def force_table(forces: KneeForces | None = None, *, title: str | None = None) -> str:
+    """IMP-style PRINT/FORCE(ALL) table: for every joint the force and moment of link 1 on link 2
+    in link 2's joint-element axes (u', v', w') [lbf, lbf in]; ``????`` marks a statically
+    indeterminate component. Default: the repaired deck with its free coordinate held
+    (:func:`held_analysis`), labelled as such."""
+    extra: list[str] = []
+    if forces is None:
+        h = held_analysis()
+        forces = h.forces
+        title = title or (f"KNEE FORCE ANALYSIS (repaired seed 003 deck), {h.hold_joint} HELD as IMP holds "
+                          f"its free coordinate: holding torque {h.hold_torque_lbf_in:.2f} lbf in")
+        end = h.preload_family[h.min_preload]
+        extra = [f"least-preload member ({h.min_preload}, same hold): " + ", ".join(
+            f"{k2} {float(v):.1f}" for k2, v in end.items() if k2 != "tibia_residual" and v is not None),
+            f"all members: J = j >= 0, K = j + {float(end['K']):.1f}, "
+            f"contacts compressive for j >= {max(h.contact_compressive_from.values()):.1f} lbf",
+            f"tension-only removal under the hold: {list(h.removal_sequence)} -> {h.final_status}"]
+    fmt = lambda v: "     ????" if v is None else f"{v:9.2f}"  # noqa: E731
+    lines = [title or "KNEE FORCE ANALYSIS", f"status: {forces.status} ({forces.message})",
+             "forces of link 1 on link 2 in link 2's joint frame [lbf, lbf in]",
+             f"{'joint':6s} {'Fu':>9s} {'Fv':>9s} {'Fw':>9s} {'Tu':>9s} {'Tv':>9s} {'Tw':>9s}"]
+    for name, r in forces.joint_reactions.items():
+        lines.append(f"{name:6s} " + " ".join(fmt(v) for v in list(r["force"]) + list(r["moment"])))
+    for name, v in forces.ligament_force.items():
+        lines.append(f"ligament {name}: {fmt(v)} lbf (tension +)")
+    for name, v in forces.contact_force.items():
+        lines.append(f"contact {name}: {fmt(v)} lbf (compression +)")
+    return "\n".join(lines + extra)
+
+
 # ---------------------------------------------------------------------- rigid ligament model
 def condyle_surfaces(contact: str) -> tuple[Any, Any]:
     """Femoral and tibial quadrics y = (kx x^2 + kz z^2) / 2 [m] in a frame at the contact point
@@ -452,4 +586,5 @@ __all__ = ["DECK_PATH", "LENGTH_UNIT_M", "FORCE_UNIT_N", "LIGAMENTS", "LIGAMENT_
            "CONTACT_RADII_IN", "read_knee_deck", "eq1_count", "eq2_count", "KneeForces",
            "LowerPairAnalysis", "lower_pair_model", "lower_pair_analysis", "condyle_surfaces",
            "rigid_linkage", "RigidAnalysis", "rigid_analysis", "slack_path", "flexible_linkage",
-           "FlexibleAnalysis", "flexible_analysis", "stiffness_sweep"]
+           "FlexibleAnalysis", "flexible_analysis", "stiffness_sweep", "free_coordinate", "HeldAnalysis",
+           "held_analysis", "force_table"]

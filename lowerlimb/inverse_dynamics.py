@@ -87,8 +87,14 @@ class LimbMotion:
 
 
 def limb_motion(trial: GaitTrial, time_s: ArrayLike | None = None, *,
-                cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> LimbMotion:
+                cutoff_hz: float = DEFAULT_CUTOFF_HZ, smoothing: str = "spline") -> LimbMotion:
     """Filter and differentiate the trial's coordinates and sample the ground reaction.
+
+    ``smoothing="spline"`` (default): a cubic smoothing spline per coordinate
+    (``scipy.interpolate.make_smoothing_spline``, smoothing chosen by generalised
+    cross-validation), differentiated analytically. ``smoothing="butterworth"``: a 2nd-order
+    Butterworth filter at ``cutoff_hz`` run forwards and backwards, then an interpolating cubic
+    spline. Never raw finite differences of the angles.
 
     Parameters
     ----------
@@ -114,12 +120,20 @@ def limb_motion(trial: GaitTrial, time_s: ArrayLike | None = None, *,
     Q = np.column_stack([trial.coordinate(c) for c in COORDINATES])
     if not np.all(np.isfinite(Q)):
         raise DataError("trial coordinates contain NaN or infinite values")
-    fs = 1.0 / float(np.median(np.diff(t)))
-    if not (0.0 < cutoff_hz < 0.5 * fs):
-        raise DataError(f"cutoff_hz must lie in (0, {0.5 * fs:.1f}) Hz, got {cutoff_hz}")
-    b, a = butter(2, cutoff_hz / (0.5 * fs))
-    Qf = filtfilt(b, a, Q, axis=0)
-    splines = tuple(CubicSpline(t, Qf[:, j]) for j in range(Qf.shape[1]))
+    if smoothing == "spline":
+        from scipy.interpolate import make_smoothing_spline
+        splines = tuple(make_smoothing_spline(t, Q[:, j]) for j in range(Q.shape[1]))
+        how = "cubic smoothing spline per coordinate, smoothing by generalised cross-validation"
+    elif smoothing == "butterworth":
+        fs = 1.0 / float(np.median(np.diff(t)))
+        if not (0.0 < cutoff_hz < 0.5 * fs):
+            raise DataError(f"cutoff_hz must lie in (0, {0.5 * fs:.1f}) Hz, got {cutoff_hz}")
+        b, a = butter(2, cutoff_hz / (0.5 * fs))
+        Qf = filtfilt(b, a, Q, axis=0)
+        splines = tuple(CubicSpline(t, Qf[:, j]) for j in range(Qf.shape[1]))
+        how = f"Butterworth 2nd order {cutoff_hz} Hz filtfilt + interpolating cubic spline"
+    else:
+        raise DataError(f"unknown smoothing {smoothing!r}; known: ['spline', 'butterworth']")
     if time_s is None:
         sel = (t >= trial.stance.heel_strike_s) & (t <= trial.stance.toe_off_s)
         ts = t[sel]
@@ -136,8 +150,7 @@ def limb_motion(trial: GaitTrial, time_s: ArrayLike | None = None, *,
     cop = np.column_stack([np.interp(ts, trial.grf_time_s, trial.cop_m[:, k]) for k in range(3)])
     mom = np.column_stack([np.interp(ts, trial.grf_time_s, trial.free_moment_Nm[:, k]) for k in range(3)])
     return LimbMotion(_freeze(ts), _freeze(q), _freeze(qd), _freeze(qdd), _freeze(grf),
-                      _freeze(cop), _freeze(mom), splines,
-                      f"Butterworth 2nd order {cutoff_hz} Hz filtfilt + interpolating cubic spline")
+                      _freeze(cop), _freeze(mom), splines, how)
 
 
 @dataclass(frozen=True)
