@@ -27,4 +27,6 @@ for name, v in res.contact_force.items():
     print(f"contact {name}: {fmt(v)} lbf (compression +)")
 tau = res.result.input_forces[joint][0]
 print(f"holding torque on {joint}: {tau / (k.FORCE_UNIT_N * k.LENGTH_UNIT_M):.2f} lbf in")
+print()
+print(k.force_table())      # the deck itself, JT6 held as IMP holds its free coordinate
 sys.exit(0 if res.status == "converged" and res.tibia_residual < 1e-9 else 1)

@@ -572,3 +572,282 @@ def pulse_response(setup: LigamentSetup | None = None, *, shape: str = "rectangu
     res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts)
     return response_from_result(knee, res, shape=shape, amplitude_N=amplitude_N, duration_s=duration_s, dt_s=dt_s,
                                 t_end_s=t_end)
+
+
+# ====================================================================== cruciate calibration (1993 set)
+def reference_tibial_contact_u(flexion_deg: float) -> float:
+    """Tibial contact abscissa [m] on the reference path: linear in flexion from
+    :data:`U_C_FULL_EXTENSION_M` at 0 deg to :data:`U_C_PLATEAU_BOTTOM_M` at 55 deg, constant
+    beyond (an ASSUMED rollback path, used by the calibration and by :func:`impact_ratio`)."""
+    a = min(max(float(flexion_deg), 0.0), 55.0)
+    return U_C_FULL_EXTENSION_M + (U_C_PLATEAU_BOTTOM_M - U_C_FULL_EXTENSION_M) * a / 55.0
+
+
+def _reference_path(flexions_deg: Sequence[float]) -> list[tuple[float, float, float, float, float]]:
+    g = _poly(TIBIA_COEFFS)
+    out = []
+    for a in flexions_deg:
+        uc = reference_tibial_contact_u(a)
+        th = -math.radians(a)
+        xc, x0, y0 = contact_configuration(th, uc)
+        out.append((th, uc, float(g(uc)), x0, y0))
+    return out
+
+
+def cruciate_crossing_offsets(ligaments: Sequence[LigamentData], flexions_deg: Sequence[float]
+                              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Along the reference path (see :func:`calibrate_cruciates`): the signed distance [m] of the
+    ACL-PCL crossing point from the common contact normal (positive anterior, measured along the
+    contact tangent), and the ACL and PCL lengths [m]."""
+    by = {L.name: L for L in ligaments}
+    A, P = by["ACL"], by["PCL"]
+    dg = _poly(TIBIA_COEFFS).deriv()
+    d, la, lp = [], [], []
+    for th, uc, gu, x0, y0 in _reference_path(flexions_deg):
+        af, at = _femur_world(A.femur_xy), _tibia_world(A.tibia_uv, x0, y0, th)
+        pf, pt = _femur_world(P.femur_xy), _tibia_world(P.tibia_uv, x0, y0, th)
+        d1, d2 = at - af, pt - pf
+        s = np.linalg.solve(np.array([[d1[0], -d2[0]], [d1[1], -d2[1]]]), (pf - af)[:2])
+        X = af + s[0] * d1
+        C = _tibia_world((uc, gu), x0, y0, th)
+        gp = float(dg(uc))
+        t = np.array([math.cos(th) - math.sin(th) * gp, math.sin(th) + math.cos(th) * gp, 0.0])
+        d.append(float((X - C) @ (t / np.linalg.norm(t))))
+        la.append(float(np.linalg.norm(d1)))
+        lp.append(float(np.linalg.norm(d2)))
+    return np.array(d), np.array(la), np.array(lp)
+
+
+def _shifted(ligaments: Sequence[LigamentData], shifts: Mapping[str, float]) -> tuple[LigamentData, ...]:
+    out = []
+    for L in ligaments:
+        fx = L.femur_xy[0] + shifts.get(f"{L.name}_femur", 0.0)
+        tu = L.tibia_uv[0] + shifts.get(f"{L.name}_tibia", 0.0)
+        out.append(dataclasses.replace(L, femur_xy=(fx, L.femur_xy[1]), tibia_uv=(tu, L.tibia_uv[1])))
+    return tuple(out)
+
+
+CALIBRATION_FLEXIONS_DEG = tuple(float(a) for a in range(0, 56, 5))
+CALIBRATION_GRID_M = tuple(round(-0.008 + 0.002 * i, 6) for i in range(9))
+
+
+def calibrate_cruciates(ligaments: Sequence[LigamentData] = SCHUTTE_2D_LIGAMENTS, *,
+                        grid_m: Sequence[float] = CALIBRATION_GRID_M,
+                        flexions_deg: Sequence[float] = CALIBRATION_FLEXIONS_DEG) -> CalibrationRecord:
+    """The documented, rerunnable cruciate calibration of :data:`ENGIN_TUMER_1993`.
+
+    Seed 000 section 3.3: the 1993 model's cruciate insertions and origins were "modified by
+    monitoring the way in which they cross each other and the relation of the crossing point to the
+    tibio-femoral contact point". Our reading (the observations of the seed's ref. 19 are not
+    printed): the cruciate crossing point, the instant centre of the cruciate four-bar, should lie
+    on the common normal at the contact point (where the instant centre of a rigid contact lies).
+
+    Procedure. Reference path: flexion 0..55 deg in 5 deg steps, contact configurations with the
+    tibial contact abscissa moving linearly from :data:`U_C_FULL_EXTENSION_M` (0 deg) to
+    :data:`U_C_PLATEAU_BOTTOM_M` (55 deg) (ASSUMED rollback path). Unknowns: antero-posterior
+    shifts of the four cruciate points (ACL/PCL, femur x / tibia u) on ``grid_m`` (default
+    -8..+8 mm by 2 mm, about a cruciate footprint). Target: least rms distance of the crossing
+    point from the contact normal along the path, subject to the ACL being longer and the PCL
+    shorter at 0 than at 55 deg (seed 001). Exhaustive grid search (deterministic).
+    """
+    import itertools
+    d0, _, _ = cruciate_crossing_offsets(ligaments, flexions_deg)
+    best: tuple[float, dict[str, float]] | None = None
+    keys = ("ACL_femur", "ACL_tibia", "PCL_femur", "PCL_tibia")
+    for combo in itertools.product(grid_m, repeat=4):
+        sh = dict(zip(keys, (float(c) for c in combo)))
+        d, la, lp = cruciate_crossing_offsets(_shifted(ligaments, sh), flexions_deg)
+        if not (la[0] > la[-1] and lp[0] < lp[-1]):
+            continue
+        J = float(np.sqrt(np.mean(d ** 2)))
+        if best is None or J < best[0] - 1e-15:
+            best = (J, sh)
+    if best is None:
+        raise lk.ModelError("cruciate calibration: no grid point satisfies the length-change constraints")
+    return CalibrationRecord(
+        method="grid search over AP shifts of the 4 cruciate points, reference rollback path 0..55 deg",
+        target="cruciate crossing point on the common contact normal (least rms distance); ACL longer and "
+               "PCL shorter at 0 than at 55 deg",
+        shifts_m=best[1], objective_before_m=float(np.sqrt(np.mean(d0 ** 2))), objective_after_m=best[0])
+
+
+#: Result of :func:`calibrate_cruciates` on :data:`SCHUTTE_2D_LIGAMENTS` (frozen here; the test
+#: suite reruns the procedure and checks these numbers). Every shift sits on the +-8 mm bound.
+TUMER_1993_CALIBRATION = CalibrationRecord(
+    method="grid search over AP shifts of the 4 cruciate points, reference rollback path 0..55 deg",
+    target="cruciate crossing point on the common contact normal (least rms distance); ACL longer and "
+           "PCL shorter at 0 than at 55 deg",
+    shifts_m={"ACL_femur": 0.008, "ACL_tibia": 0.008, "PCL_femur": 0.008, "PCL_tibia": -0.008},
+    objective_before_m=0.011041501998953925, objective_after_m=0.003339605052776343)
+
+ENGIN_TUMER_1993 = LigamentSetup(
+    name="engin_tumer_1993",
+    law="wismans",
+    ligaments=_shifted(SCHUTTE_2D_LIGAMENTS, TUMER_1993_CALIBRATION.shifts_m),
+    description=("After Engin & Tumer 1993 (seed 000 section 3.3, eq 3.39): Wismans parabolic-linear law, "
+                 "eps_b = 0.03, slack lengths from Schutte's full-extension strains (section 1.4), cruciate "
+                 "points calibrated by calibrate_cruciates() (our procedure, not the 1993 numbers)."),
+    start_tibial_contact_u_m=U_C_PLATEAU_BOTTOM_M,
+    calibration=TUMER_1993_CALIBRATION,
+)
+
+SETUPS: Mapping[str, LigamentSetup] = {s.name: s for s in (ENGIN_MOEINZADEH_1983, ENGIN_TUMER_1993)}
+
+
+def get_setup(name: str) -> LigamentSetup:
+    """A named set-up. Raises linkage.ModelError listing the known names."""
+    try:
+        return SETUPS[name]
+    except KeyError:
+        raise lk.ModelError(f"unknown ligament set-up {name!r}; known: {sorted(SETUPS)}") from None
+
+
+# ====================================================================== Table 3.1
+TABLE_3_1_RUNS = (("mde", "rk4"), ("mde", "euler"), ("ede", "rk4"), ("ede", "euler"), ("newmark", "-"))
+#: Seed 000 Table 3.1: % variation of the maxima from RK4 + MDE (contact, ACL, extension) and the
+#: 1993 execution times [min:s] on an IBM PS/2.
+TABLE_3_1_SEED = {("mde", "euler"): (0.1, 0.1, 0.02, "1:05"), ("ede", "rk4"): (0.1, 0.1, 0.5, "3:35"),
+                  ("ede", "euler"): (2.5, 2.1, 3.4, "1:06"), ("mde", "rk4"): (0.0, 0.0, 0.0, "3:31")}
+
+
+@dataclass(frozen=True, slots=True)
+class MethodRow:
+    """One row of :func:`method_comparison`: maxima and their % deviation from RK4 + MDE."""
+
+    method: str
+    integrator: str
+    peak_contact_force_N: float
+    peak_acl_force_N: float
+    max_extension_deg: float
+    contact_dev_pct: float
+    acl_dev_pct: float
+    extension_dev_pct: float
+    wall_time_s: float
+    steps: int
+    status: lk.SolverStatus
+
+
+@dataclass(frozen=True, slots=True)
+class MethodComparison:
+    """Seed 000 Table 3.1 on this machine; ``rows`` in :data:`TABLE_3_1_RUNS` order."""
+
+    rows: tuple[MethodRow, ...]
+    shape: str
+    amplitude_N: float
+    duration_s: float
+    t_end_s: float
+    dt_s: float
+    status: lk.SolverStatus
+
+    def row(self, method: str, integrator: str) -> MethodRow:
+        for r in self.rows:
+            if r.method == method and (r.integrator == integrator or method == "newmark"):
+                return r
+        raise lk.ModelError(f"no row {method}/{integrator}")
+
+
+def method_comparison(setup: LigamentSetup | None = None, *, shape: str = "rectangular", amplitude_N: float = 100.0,
+                      duration_s: float = 0.05, t_end_s: float = 0.08, dt_s: float = 1e-4) -> MethodComparison:
+    """Seed 000 Table 3.1: the same pulse solved by the four EDE/MDE x Euler/RK4 combinations and
+    Newmark (seed 001's iterative method); maxima of contact force, ACL force and extension
+    relative to RK4 + MDE, with wall times. The default pulse (100 N rectangular, 0.05 s, run
+    0.08 s) keeps the joint closed (see the module notes on separations)."""
+    runs: dict[tuple[str, str], PulseResponse] = {}
+    for m, i in TABLE_3_1_RUNS:
+        runs[(m, i)] = pulse_response(setup, shape=shape, amplitude_N=amplitude_N, duration_s=duration_s,
+                                      t_end_s=t_end_s, method=m, integrator="rk4" if i == "-" else i, dt_s=dt_s)
+    ref = runs[("mde", "rk4")]
+
+    def dev(x: float, r: float) -> float:
+        return 100.0 * (x - r) / r if abs(r) > 1e-12 else 0.0
+    rows = tuple(MethodRow(m, i, r.peak_contact_force_N, r.peak_ligament_force_N["ACL"], r.max_extension_deg,
+                           dev(r.peak_contact_force_N, ref.peak_contact_force_N),
+                           dev(r.peak_ligament_force_N["ACL"], ref.peak_ligament_force_N["ACL"]),
+                           dev(r.max_extension_deg, ref.max_extension_deg), r.wall_time_s, r.steps, r.status)
+                 for (m, i), r in runs.items())
+    ok = all(r.status is lk.SolverStatus.CONVERGED for r in rows)
+    return MethodComparison(rows, shape, float(amplitude_N), float(duration_s), float(t_end_s), float(dt_s),
+                            lk.SolverStatus.CONVERGED if ok else lk.SolverStatus.MAX_ITER)
+
+
+# ====================================================================== impact (section 3.4)
+@dataclass(frozen=True, slots=True)
+class ImpactRatio:
+    """Classical contact impulse over the external impulse (compressive positive) at
+    ``flexion_deg`` for an impulse at ``beta_deg`` (0: posterior, perpendicular to the tibial
+    axis; 90: along the axis toward the femur; 180: anterior), 0.25 m below the mass centre."""
+
+    flexion_deg: float
+    beta_deg: float
+    contact_impulse_ratio: float
+    delta_theta_dot_rad_s: float
+    residual: float
+    status: lk.SolverStatus
+
+
+def impulse_direction_body(beta_deg: float) -> FloatArray:
+    """Unit impulse direction in tibial axes: beta = 0 posterior (-u), 90 proximal (+v, toward the
+    femur), 180 anterior (+u) (seed 000 Fig 3.10, ASSUMED sense of beta: not printed)."""
+    b = math.radians(beta_deg)
+    return np.array([-math.cos(b), math.sin(b), 0.0])
+
+
+def impact_ratio(flexion_deg: float, beta_deg: float = 0.0, *, setup: LigamentSetup | None = None,
+                 offset_m: float = 0.25, mass_kg: float = 4.0, inertia_kg_m2: float = 0.1,
+                 u_c_m: float | None = None) -> ImpactRatio:
+    """Seed 000 Figs 3.9-3.10 by :func:`linkage.impact` (classical theory; ligaments carry no
+    impulse). The knee is placed at ``flexion_deg`` with the tibial contact at ``u_c_m``
+    (default: :func:`reference_tibial_contact_u`) and hit by a unit impulse 0.25 m below the mass centre.
+
+    Raises
+    ------
+    linkage.ModelError / linkage.ClosureError
+        The configuration cannot be built.
+    """
+    setup = ENGIN_MOEINZADEH_1983 if setup is None else setup
+    knee = build_knee(setup, start_flexion_deg=55.0, mass_kg=mass_kg, inertia_kg_m2=inertia_kg_m2,
+                      impact_offset_m=offset_m)
+    q, _ = start_configuration(knee.model, flexion_deg, reference_tibial_contact_u(flexion_deg) if u_c_m is None else u_c_m)
+    th = -math.radians(flexion_deg)
+    R = np.array([[math.cos(th), -math.sin(th), 0.0], [math.sin(th), math.cos(th), 0.0], [0.0, 0.0, 1.0]])
+    P = R @ impulse_direction_body(beta_deg)
+    res = lk.impact(knee.model, q, np.zeros(knee.model.nv),
+                    [lk.Impulse("impact_point", (float(P[0]), float(P[1]), 0.0))])
+    names = lk.coordinate_names(knee.model)
+    return ImpactRatio(float(flexion_deg), float(beta_deg), float(res.contact_impulses[PAIR]),
+                       float(res.delta_v[names.index(THETA)]), float(res.residual), res.status)
+
+
+def duration_sweep(durations_s: Sequence[float] = (0.02, 0.01, 0.005, 0.002, 0.001), *, impulse_Ns: float = 10.0,
+                   flexion_deg: float = 35.0, beta_deg: float = 0.0, initial_angular_velocity_rad_s: float = 0.0,
+                   setup: LigamentSetup | None = None, t_after_s: float = 0.0, dt_s: float = 1e-4,
+                   method: str = "newmark", integrator: str = "rk4") -> lk.PulseSweepResult:
+    """Seed 000 Figs 3.11-3.13: rectangular impulses of ``impulse_Ns`` (10 N s) posterior,
+    perpendicular to the tibial axis, 0.25 m below the mass centre, at 35 deg, lasting each of
+    ``durations_s``, against the classical value, by :func:`linkage.analysis.pulses.impulse_duration_sweep`.
+    ``initial_angular_velocity_rad_s``: the leg's initial dtheta/dt [rad/s] (seed 000: 10 rad/s
+    "in the opposite direction" to the impulse's rotation, i.e. toward extension: +theta here).
+    The contact is held bilateral here, as classical impact theory assumes; the reported contact
+    forces show any tension (compressive positive)."""
+    setup = ENGIN_MOEINZADEH_1983 if setup is None else setup
+    knee = build_knee(setup, start_flexion_deg=flexion_deg)
+    q0, _ = start_configuration(knee.model, flexion_deg, reference_tibial_contact_u(flexion_deg))
+    v0 = None
+    if initial_angular_velocity_rad_s:
+        names = lk.coordinate_names(knee.model)
+        # admissible velocity with dtheta/dt given and x_c at rest relative to it: complete by the
+        # closure Jacobian (linkage.velocity would need an input joint; the tangent null space does it)
+        _, J = lk.residual_and_jacobian(knee.model, q0)
+        iI = [names.index(THETA), names.index(X_C)]
+        iD = [k for k in range(knee.model.nv) if k not in iI]
+        vI = np.array([initial_angular_velocity_rad_s, 0.0])
+        v0 = np.zeros(knee.model.nv)
+        v0[iI] = vI
+        v0[iD] = np.linalg.lstsq(J[:, iD], -J[:, iI] @ vI, rcond=None)[0]
+    th = -math.radians(flexion_deg)
+    R = np.array([[math.cos(th), -math.sin(th), 0.0], [math.sin(th), math.cos(th), 0.0], [0.0, 0.0, 1.0]])
+    d = R @ impulse_direction_body(beta_deg)
+    opts = simulation_options(method, integrator)
+    return lk.impulse_duration_sweep(knee.linkage, q0, v0, point="impact_point", direction=d, impulse_Ns=impulse_Ns,
+                                     durations_s=durations_s, t_after_s=t_after_s, dt=dt_s, contact=PAIR,
+                                     options=dataclasses.replace(opts, unilateral=()))

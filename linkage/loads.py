@@ -46,7 +46,8 @@ class LoadEvaluation:
     elements: list[ElementState]
     body_wrenches: dict[str, FloatArray]
     joint_wrenches: dict[str, FloatArray]
-    conservative: bool
+    conservative: bool          # every position-dependent load derives from ``potential``
+    dissipative: bool = False   # velocity-dependent (damping) loads present
 
 
 def joint_dual_wrench(model: Model, q: FloatArray, joint: str, f: FloatArray) -> FloatArray:
@@ -94,6 +95,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
     bw: dict[str, FloatArray] | None = {} if wrenches else None
     jw: dict[str, FloatArray] = {}
     conservative = True
+    dissipative = False
     plan = model.cache.get("loads_plan") if elements is None else None
     if plan is None:
         needed = sorted({n for e in elems for n in _points_of(e)})
@@ -119,13 +121,13 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
             L_dot = float(u @ Jd @ vv)
             if isinstance(e, PointDamper):
                 T, E = e.damping_Ns_per_m * L_dot, 0.0
-                conservative = False
+                dissipative = True
             else:
                 law = spring_laws[e.name] if isinstance(e, PointSpring) else e.law
                 T, E = law.force(L), law.energy(L)
                 if isinstance(law, BlankevoortLaw) and law.damping_Ns > 0:
                     T += law.damping_force(L, L_dot)
-                    conservative = False
+                    dissipative = True
             Q -= T * (u @ Jd)
             V += E
             _add(bw, points[e.point_a].body, T * u, P[ia])
@@ -205,7 +207,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                 for k in range(n):
                     if vals[k] is not None:
                         f[k] = -vals[k] * xd[k]
-                conservative = False
+                dissipative = True
             else:
                 for k in range(n):
                     if vals[k] is not None:
@@ -232,7 +234,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                         continue
                     R, p = poses[b.name]
                     _add(bw, b.name, b.mass * g, R @ b.com + p)
-    return LoadEvaluation(Q, float(V), states, bw or {}, jw, conservative)
+    return LoadEvaluation(Q, float(V), states, bw or {}, jw, conservative, dissipative)
 
 
 def _points_of(e: Any) -> list[str]:

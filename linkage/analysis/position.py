@@ -281,7 +281,15 @@ def sweep(model: Model, joint: str, values: Sequence[float], q0: FloatArray | No
             q_pred = model.integrate(q, t * delta)
             tgt = targets.copy()
             tgt[k] = current + delta
-            q_new, st, it, nrm, _, (Fs_n, JFs_n) = _newton_full(model, q_pred, names, tgt, corr_opts)
+            try:
+                q_new, st, it, nrm, _, (Fs_n, JFs_n) = _newton_full(model, q_pred, names, tgt, corr_opts)
+            except SurfaceDomainError:
+                # the predictor left a contact surface's domain: shorten the step
+                sub += 1
+                if sub > max_subdivisions:
+                    ok = False
+                    break
+                continue
             total_its += it
             pred_len = float(np.max(np.abs(t * delta / col_s)))
             corr_len = float(np.max(np.abs(model.difference(q_pred, q_new) / col_s)))

@@ -417,7 +417,8 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     if opts.method == "mde":
         part = _Partition(model, opts.independent)
         part.choose(constraints_with_modes(model, q, None)[1])
-    conservative = evaluate_loads(model, q, v, wrenches=False).conservative
+    first_loads = evaluate_loads(model, q, v, wrenches=False)
+    conservative = first_loads.conservative and not first_loads.dissipative
     T_hist, t_hist, q_hist, v_hist, V_hist, res_hist, its = [], [], [], [], [], [], []
     contact_hist: dict[str, list[float]] = {n: [] for n in pair_names}
     events: list[ContactEvent] = []

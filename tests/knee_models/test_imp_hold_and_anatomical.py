@@ -72,7 +72,7 @@ def test_force_table_marks_indeterminate_components(held):
     txt = k.force_table()
     assert "JT6 HELD" in txt and "????" in txt and "JT18" in txt
     assert "least-preload member" in txt
-    plain = k.force_table(held.preload_family and k._forces(*k.lower_pair_model(), ("J", "K", "L", "M")))
+    plain = k.force_table(k._forces(*k.lower_pair_model(), k.LIGAMENTS))
     assert "infeasible" in plain
 
 

@@ -186,3 +186,16 @@ def test_equilibrium_that_cannot_be_found_says_so():
     assert not res.converged and res.residual > 0.5
     with pytest.raises(lk.ConvergenceError):
         res.raise_if_failed()
+
+
+def test_equilibrium_agrees_with_a_damped_simulation_settling():
+    b = lk.LinkageBuilder.from_linkage(M.four_bar(masses=True))
+    b.set_gravity((0.0, -9.81, 0.0))
+    b.add_element(lk.JointSpring("KD", "D", (5.0,), (-1.7,)))
+    b.add_element(lk.JointDamper("CA", "A", (0.15,)))
+    model = b.build().compile()
+    eq = lk.equilibrium(model).raise_if_failed()
+    sim = lk.simulate(model, lk.close_loops(model).q, None, 4.0, 4e-3,
+                      lk.SimulationOptions(method="mde", integrator="rk4", output_every=50)).raise_if_failed()
+    assert abs(sim.joints()["A"][-1, 0] - eq.joints["A"][0]) < 1e-6
+    assert np.max(np.abs(sim.v[-1])) < 1e-5
