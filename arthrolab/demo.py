@@ -107,6 +107,16 @@ def _spatial(out: Path) -> dict[str, Any]:
             "table": "knee_topology_sweep.csv"}
 
 
+def _imp_knee(out: Path) -> dict[str, Any] | None:
+    try:
+        from knee_models import imp_knee
+    except ImportError:
+        return None
+    table = imp_knee.force_table()
+    (out / "imp_knee_force_table.txt").write_text(table + "\n")
+    return {"table": "imp_knee_force_table.txt", "text": table}
+
+
 def _gait(out: Path) -> dict[str, Any] | None:
     try:
         from lowerlimb.loads import run_gait_loads
@@ -140,6 +150,11 @@ def run_demo(out_dir: str | Path) -> dict[str, Any]:
     doc: dict[str, Any] = {"four_bar": _four_bar(out)}
     _msg("arthrolab demo: spatial linkage with the seed 003 knee topology ...")
     doc["knee_topology"] = _spatial(out)
+    _msg("arthrolab demo: the IMP knee of seed 003 (repaired deck, lower-pair force table) ...")
+    knee = _imp_knee(out)
+    if knee is not None:
+        doc["imp_knee"] = {"table": knee["table"]}
+        doc["imp_knee_table_text"] = knee["text"]
     _msg("arthrolab demo: lower-limb gait muscle loads ...")
     gait = _gait(out)
     if gait is not None:
@@ -166,6 +181,10 @@ def _print_summary(doc: dict[str, Any]) -> None:
     print(f"  loops {r['loops']}, Grubler F = {r['grubler_spatial']}, rank-based mobility {r['mobility']}")
     print(f"  one ligament slack: {s['links']} links, F = {s['grubler_spatial']}, mobility {s['mobility']}; "
           f"flexion sweep {kt['sweep_status']} over {kt['sweep_points']} positions")
+    if "imp_knee_table_text" in doc:
+        print("IMP knee of seed 003, lower-pair model (forces of link 1 on link 2, link 2's joint frame)")
+        for line in doc["imp_knee_table_text"].splitlines():
+            print("  " + line)
     if "gait_loads" in doc:
         g = doc["gait_loads"]
         print("Lower-limb gait muscle loads")

@@ -851,3 +851,77 @@ def duration_sweep(durations_s: Sequence[float] = (0.02, 0.01, 0.005, 0.002, 0.0
     return lk.impulse_duration_sweep(knee.linkage, q0, v0, point="impact_point", direction=d, impulse_Ns=impulse_Ns,
                                      durations_s=durations_s, t_after_s=t_after_s, dt=dt_s, contact=PAIR,
                                      options=dataclasses.replace(opts, unilateral=()))
+
+
+# ====================================================================== figures
+def plot_pulse(resp: PulseResponse, path: str) -> str:
+    """Four panels of one response (flexion, contact force, ligament forces, contact paths);
+    matplotlib Agg, written to ``path``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(2, 2, figsize=(10, 7))
+    ax[0, 0].plot(resp.t_s, resp.flexion_deg)
+    ax[0, 0].set(xlabel="t [s]", ylabel="flexion [deg]")
+    ax[0, 1].plot(resp.t_s, resp.contact_force_N)
+    ax[0, 1].set(xlabel="t [s]", ylabel="contact force [N]")
+    for k, v in resp.ligament_force_N.items():
+        ax[1, 0].plot(resp.flexion_deg, v, label=k)
+    ax[1, 0].set(xlabel="flexion [deg]", ylabel="ligament force [N]")
+    ax[1, 0].legend()
+    ax[1, 1].plot(resp.flexion_deg, 1e3 * resp.femoral_contact_x_m, label="femoral x_c")
+    ax[1, 1].plot(resp.flexion_deg, 1e3 * resp.tibial_contact_u_m, label="tibial u_c")
+    ax[1, 1].set(xlabel="flexion [deg]", ylabel="contact point [mm]")
+    ax[1, 1].legend()
+    fig.suptitle(f"{resp.setup}: {resp.shape} {resp.amplitude_N:g} N, {resp.duration_s:g} s ({resp.method}/{resp.integrator})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_figures(out_dir: str, *, dt_s: float = 5e-4, setup: LigamentSetup | None = None) -> list[str]:
+    """Figures in the spirit of seed 001 Figs 5-8 and seed 000 Figs 3.6-3.10 written to ``out_dir``
+    (PNG, matplotlib Agg); returns the paths."""
+    import os
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(out_dir, exist_ok=True)
+    paths: list[str] = []
+    base = pulse_response(setup, amplitude_N=100.0, duration_s=0.05, t_end_s=0.08, dt_s=dt_s, method="ede")
+    paths.append(plot_pulse(base, os.path.join(out_dir, "pulse_100N_50ms.png")))
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for shape, a in zip(SHAPES, ax):
+        for D in (0.05, 0.10, 0.15):
+            r = pulse_response(setup, shape=shape, amplitude_N=100.0, duration_s=D, t_end_s=D, dt_s=dt_s, method="ede")
+            a.plot(r.t_s, r.ligament_force_N["ACL"], label=f"{D:g} s ({r.status.value})")
+        a.set(title=f"ACL force, 100 N {shape} (cf. seed 000 Fig 3.7)", xlabel="t [s]", ylabel="N")
+        a.legend()
+    fig.tight_layout()
+    paths.append(os.path.join(out_dir, "acl_vs_time_durations.png"))
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for shape, a in zip(SHAPES, ax):
+        for A in (20.0, 60.0, 100.0, 140.0, 180.0):
+            r = pulse_response(setup, shape=shape, amplitude_N=A, duration_s=0.05, t_end_s=0.05, dt_s=dt_s, method="ede")
+            a.plot(r.t_s, r.contact_force_N, label=f"{A:g} N")
+        a.set(title=f"contact force, 0.05 s {shape} (cf. Fig 3.8)", xlabel="t [s]", ylabel="N")
+        a.legend()
+    fig.tight_layout()
+    paths.append(os.path.join(out_dir, "contact_vs_time_amplitudes.png"))
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    fl = np.arange(0.0, 56.0, 5.0)
+    be = np.arange(0.0, 181.0, 10.0)
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    ax[0].plot(fl, [impact_ratio(a, 0.0, setup=setup).contact_impulse_ratio for a in fl], "o-")
+    ax[0].set(title="classical contact impulse ratio, beta = 0 (cf. Fig 3.9)", xlabel="flexion [deg]")
+    ax[1].plot(be, [impact_ratio(35.0, b, setup=setup).contact_impulse_ratio for b in be], "o-")
+    ax[1].set(title="at 35 deg vs beta (cf. Fig 3.10)", xlabel="beta [deg]")
+    fig.tight_layout()
+    paths.append(os.path.join(out_dir, "impact_ratio.png"))
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths

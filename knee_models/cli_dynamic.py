@@ -1,0 +1,133 @@
+"""``arthrolab knee pulse | impact | figures``: the 2D dynamic knee of :mod:`knee_models.engin_2d`
+(argument parsing and printing only). Call :func:`register_knee_commands` with the ``knee``
+sub-parser group; every command prints exactly one JSON document on stdout with ``--json``."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from . import engin_2d
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(float(x)) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _emit(doc: dict[str, Any]) -> None:
+    json.dump(_clean(doc), sys.stdout, indent=1, allow_nan=False)
+    sys.stdout.write("\n")
+
+
+def pulse_document(args: argparse.Namespace) -> dict[str, Any]:
+    """The JSON document of ``knee pulse``."""
+    r = engin_2d.pulse_response(engin_2d.get_setup(args.setup), shape=args.shape, amplitude_N=args.amplitude,
+                                duration_s=args.duration, t_end_s=args.t_end, method=args.method,
+                                integrator=args.integrator, dt_s=args.dt, gravity=args.gravity)
+    return r.as_dict()
+
+
+def impact_document(args: argparse.Namespace) -> dict[str, Any]:
+    """The JSON document of ``knee impact``."""
+    setup = engin_2d.get_setup(args.setup)
+    r = engin_2d.impact_ratio(args.flexion, args.beta, setup=setup)
+    doc: dict[str, Any] = {"flexion_deg": r.flexion_deg, "beta_deg": r.beta_deg,
+                           "contact_impulse_ratio": r.contact_impulse_ratio,
+                           "delta_theta_dot_rad_s_per_Ns": r.delta_theta_dot_rad_s, "residual": r.residual,
+                           "status": r.status.value, "setup": setup.name}
+    if args.duration is not None:
+        s = engin_2d.duration_sweep((args.duration,), impulse_Ns=1.0, flexion_deg=args.flexion, beta_deg=args.beta,
+                                    setup=setup, dt_s=args.dt)
+        run = s.runs[0]
+        doc.update(duration_s=args.duration, finite_contact_impulse_ratio=run.contact_impulse_Ns,
+                   peak_contact_force_N=run.peak_contact_force_N, status=s.status.value, message=s.message)
+    return doc
+
+
+def cmd_pulse(args: argparse.Namespace) -> int:
+    doc = pulse_document(args)
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"2D knee pulse ({doc['setup']}, {doc['shape']} {doc['amplitude_N']} N, {doc['duration_s']} s, "
+              f"{doc['method']}/{doc['integrator']}, dt {doc['dt_s']} s): {doc['status']}")
+        print(f"  peak contact force {doc['peak_contact_force_N']:.1f} N, max extension {doc['max_extension_deg']:.2f} deg,"
+              f" hyperextension {doc['max_hyperextension_deg']:.2f} deg, wall {doc['wall_time_s']:.2f} s")
+        for k, v in doc["peak_ligament_force_N"].items():
+            print(f"  peak {k}: {v:.1f} N")
+        for o in doc["open_intervals"]:
+            print(f"  joint open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
+    if args.plot:
+        engin_2d.plot_pulse(engin_2d.pulse_response(engin_2d.get_setup(args.setup), shape=args.shape,
+                                                    amplitude_N=args.amplitude, duration_s=args.duration,
+                                                    t_end_s=args.t_end, method=args.method,
+                                                    integrator=args.integrator, dt_s=args.dt,
+                                                    gravity=args.gravity), args.plot)
+    return 0 if doc["status"] == "converged" else 1
+
+
+def cmd_impact(args: argparse.Namespace) -> int:
+    doc = impact_document(args)
+    if args.json:
+        _emit(doc)
+    else:
+        for k, v in doc.items():
+            print(f"  {k}: {v}")
+    return 0 if doc["status"] == "converged" else 1
+
+
+def cmd_figures(args: argparse.Namespace) -> int:
+    paths = engin_2d.write_figures(args.out, dt_s=args.dt)
+    doc = {"out": str(args.out), "figures": [str(p) for p in paths], "status": "converged"}
+    if args.json:
+        _emit(doc)
+    else:
+        print("\n".join(doc["figures"]))
+    return 0
+
+
+def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    """Add ``pulse``, ``impact`` and ``figures`` to an existing ``knee`` sub-parser group."""
+    setups = sorted(engin_2d.SETUPS)
+    p = knee_subparsers.add_parser("pulse", help="2D Engin-Moeinzadeh knee: response to an external pulse")
+    p.add_argument("--setup", choices=setups, default=engin_2d.ENGIN_MOEINZADEH_1983.name)
+    p.add_argument("--shape", choices=engin_2d.SHAPES, default="rectangular")
+    p.add_argument("--amplitude", type=float, default=100.0, help="pulse amplitude [N]")
+    p.add_argument("--duration", type=float, default=0.05, help="pulse duration [s]")
+    p.add_argument("--method", choices=("newmark", "ede", "mde"), default="mde")
+    p.add_argument("--integrator", choices=("euler", "rk4"), default="rk4")
+    p.add_argument("--dt", type=float, default=1e-4, help="time step [s]")
+    p.add_argument("--t-end", dest="t_end", type=float, default=None, help="run length [s] (default: duration)")
+    p.add_argument("--gravity", action="store_true")
+    p.add_argument("--plot", default=None, help="write a figure of the response to this file")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_pulse)
+    q = knee_subparsers.add_parser("impact", help="2D knee: classical (and finite-duration) impact")
+    q.add_argument("--setup", choices=setups, default=engin_2d.ENGIN_MOEINZADEH_1983.name)
+    q.add_argument("--flexion", type=float, default=35.0, help="flexion [deg]")
+    q.add_argument("--beta", type=float, default=0.0, help="impulse direction [deg] (0 posterior)")
+    q.add_argument("--duration", type=float, default=None, help="finite pulse duration [s]")
+    q.add_argument("--dt", type=float, default=1e-4)
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_impact)
+    f = knee_subparsers.add_parser("figures", help="2D knee: write the figures")
+    f.add_argument("--out", required=True)
+    f.add_argument("--dt", type=float, default=5e-4)
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(func=cmd_figures)
