@@ -5,6 +5,12 @@ import warnings
 
 import numpy as np
 import pytest
+# Third-party modules that register warnings filters when first imported: import them before the
+# guard below takes its snapshot, so that it watches only what our code and tests do.
+import scipy.integrate  # noqa: F401
+import scipy.interpolate  # noqa: F401
+import scipy.optimize  # noqa: F401
+import scipy.special  # noqa: F401
 
 
 @pytest.fixture(scope="session", autouse=True)
