@@ -1,0 +1,34 @@
+"""Seed 000 Table 3.1 on this machine (run by hand: ``python benchmarks/knee2d.py [--dt S]``).
+
+The 2D knee of knee_models.engin_2d (engin_moeinzadeh_1983 set-up), 100 N rectangular pulse of
+0.05 s from 55 deg, run 0.08 s (the joint stays closed), solved by MDE/EDE x RK4/Euler and Newmark;
+% deviation of the maxima from RK4 + MDE and wall times side by side. Seed: all within 3.4 %,
+1993 times 1:05 to 3:35 per run. Target of issue 7: every run under 0.3 s at dt = 1e-4 s."""
+from __future__ import annotations
+
+import argparse
+
+from knee_models import engin_2d as E
+
+TARGET_S = 0.3
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--dt", type=float, default=1e-4)
+    args = ap.parse_args()
+    mc = E.method_comparison(dt_s=args.dt)
+    print(f"Table 3.1, {mc.shape} {mc.amplitude_N:g} N / {mc.duration_s:g} s, run {mc.t_end_s:g} s, dt = {mc.dt_s:g} s")
+    print(f"{'method':8s} {'integ':6s} {'N max [N]':>10s} {'ACL max [N]':>11s} {'ext [deg]':>9s} {'dN %':>8s} "
+          f"{'dACL %':>8s} {'dExt %':>8s} {'wall [s]':>8s} {'target':>7s} {'seed %':>16s} status")
+    for r in mc.rows:
+        seed = E.TABLE_3_1_SEED.get((r.method, r.integrator))
+        seed_s = "-" if seed is None else f"{seed[0]}/{seed[1]}/{seed[2]} ({seed[3]})"
+        print(f"{r.method:8s} {r.integrator:6s} {r.peak_contact_force_N:10.2f} {r.peak_acl_force_N:11.2f} "
+              f"{r.max_extension_deg:9.3f} {r.contact_dev_pct:+8.3f} {r.acl_dev_pct:+8.3f} {r.extension_dev_pct:+8.3f} "
+              f"{r.wall_time_s:8.2f} {'met' if r.wall_time_s < TARGET_S else 'MISSED':>7s} {seed_s:>16s} {r.status.value}")
+    return 0 if mc.status.value == "converged" else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
