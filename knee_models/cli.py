@@ -133,3 +133,5 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--model", choices=("lower-pair", "rigid", "flexible", "anatomical"), default="lower-pair")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
     p.set_defaults(func=cmd_imp)
+    from .cli_dynamic import register_knee_commands
+    register_knee_commands(ksub)

@@ -273,26 +273,41 @@ class _Partition:
             unknown = [n for n in names if n not in self.all_names]
             if unknown:
                 raise ModelError(f"mde: unknown independent coordinates {unknown}; known: {self.all_names}")
-            self.I = np.array([self.all_names.index(n) for n in names], dtype=int)
+            self.user = {self.all_names.index(n) for n in names}
         else:
-            self.I = np.zeros(0, dtype=int)
+            self.user = set()
+        self.I = np.array(sorted(self.user), dtype=int)
         self.D = np.zeros(0, dtype=int)
         self.repartitions = 0
 
     def choose(self, J: FloatArray) -> None:
+        """Dependent coordinates: the largest pivots of a column-pivoted QR of the unit-free
+        Jacobian, among all coordinates (or, with user-named independent coordinates, among the
+        others: extra freedoms, e.g. after a contact opens, become independent too)."""
         import scipy.linalg
         nv = self.model.nv
         col_s = column_scale(self.model)
-        if self.fixed:
-            self.D = np.array([i for i in range(nv) if i not in set(self.I)], dtype=int)
-            return
-        Js = J * col_s[None, :]
-        _, R, piv = scipy.linalg.qr(Js, pivoting=True)
-        diag = np.abs(np.diag(R)) if R.size else np.zeros(0)
-        r = int(np.sum(diag > 1e-10 * max(1.0, float(diag[0]) if diag.size else 1.0)))
-        self.D = np.sort(piv[:r])
-        self.I = np.sort(piv[r:])
+        candidates = np.array([i for i in range(nv) if not (self.fixed and i in self.user)], dtype=int)
+        Js = (J * col_s[None, :])[:, candidates]
+        if Js.size == 0:
+            self.D = np.zeros(0, dtype=int)
+        else:
+            _, R, piv = scipy.linalg.qr(Js, pivoting=True)
+            diag = np.abs(np.diag(R))
+            r = int(np.sum(diag > 1e-10 * max(1.0, float(diag[0]) if diag.size else 1.0)))
+            full_rank = int(np.linalg.matrix_rank(J * col_s[None, :], tol=1e-10 * max(1.0, float(np.abs(J).max()))))
+            if self.fixed and r < full_rank:
+                raise ModelError("mde: the named independent coordinates leave the closure equations singular "
+                                 f"({self.all_names[i] for i in self.user}); name others")
+            self.D = np.sort(candidates[piv[:r]])
+        self.I = np.array([i for i in range(nv) if i not in set(self.D.tolist())], dtype=int)
         self.repartitions += 1
+
+    def consistent(self, J: FloatArray, max_cond: float) -> bool:
+        """True while the dependent block is square in the rank of J and well conditioned."""
+        col_s = column_scale(self.model)
+        rank = int(np.linalg.matrix_rank(J * col_s[None, :], tol=1e-10 * max(1.0, float(np.abs(J).max())))) if J.size else 0
+        return rank == self.D.size and self.condition(J) <= max_cond
 
     def condition(self, J: FloatArray) -> float:
         JD = J[:, self.D]
@@ -368,9 +383,16 @@ def _step_newmark(dyn: _Dynamics, q: FloatArray, v: FloatArray, a: FloatArray, l
         da, dl = dx[:nv], dx[nv:]
         a_new = a_new + da
         lam_new = lam_new + dl
+        # relative tolerance on each block; multipliers measured against the forces in play
         a_scale = max(1.0, float(np.max(np.abs(a_new))))
-        l_scale = max(1.0, float(np.max(np.abs(lam_new)))) if lam_new.size else 1.0
-        if np.max(np.abs(da)) <= tol * a_scale and (not dl.size or np.max(np.abs(dl)) <= tol * l_scale):
+        f_scale = max(1.0, float(np.max(np.abs(F))), float(np.max(np.abs(M @ a_new))))
+        l_scale = max(f_scale, float(np.max(np.abs(lam_new)))) if lam_new.size else 1.0
+        increments_small = np.max(np.abs(da)) <= tol * a_scale and (not dl.size or np.max(np.abs(dl)) <= tol * l_scale)
+        # residuals at the level of round-off also end the iteration (tiny event-located steps
+        # amplify round-off in Phi / (beta dt^2))
+        residuals_small = (float(np.max(np.abs(R1))) <= 1e-7 * f_scale
+                           and (not Phi.size or float(np.max(np.abs(Phi))) <= 1e-10 * m.length_scale))
+        if increments_small or residuals_small:
             q1 = m.integrate(q, dt * v + dt * dt * ((0.5 - beta) * a + beta * a_new))
             v1 = v + dt * ((1.0 - gam) * a + gam * a_new)
             return q1, v1, a_new, lam_new, it
@@ -444,26 +466,34 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
         if opts.method != "newmark" and opts.integrator == "adaptive":
             q, v, t = _run_adaptive(dyn, part, q, v, t_end, dt, opts, record, progress, n_steps)
         else:
-            for k in range(n_steps):
+            k = 0
+            max_steps = 4 * n_steps + 1000          # event steps shorten some steps
+            t_eps = 1e-12 * max(1.0, t_end)
+            while t < t_end - t_eps:
+                if k >= max_steps:
+                    status, msg = SolverStatus.MAX_ITER, (f"stopped at t = {t:.6g} s: more than {max_steps} "
+                                                          "steps (contact events at one instant?)")
+                    break
                 h = min(dt, t_end - t)
                 state = (q, v, a, lam)
                 q, v, a, lam, it = _advance(dyn, part, q, v, a, lam, t, h, opts)
                 its.append(it)
                 q, v, a, lam, t_new = _handle_events(dyn, part, state, q, v, a, lam, t, h, opts, events)
                 t = t_new
+                k += 1
                 if opts.method == "ede" and opts.projection:
                     q, v = _project(model, q, v, dyn.released)
                     a, lam = dyn.accel(q, v, t)
-                if part is not None and not part.fixed:
+                if part is not None:
                     J = constraints_with_modes(model, q, None, dyn.released)[1]
-                    if part.condition(J) > opts.repartition_cond:
+                    if not part.consistent(J, opts.repartition_cond):
                         part.choose(J)
                 if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
                     raise SingularConfigurationError(f"non-finite state at t = {t:.6g} s")
-                if (k + 1) % opts.output_every == 0 or k == n_steps - 1:
+                if k % opts.output_every == 0 or t >= t_end - t_eps:
                     record(t, q, v, lam)
                 if progress is not None:
-                    progress(k + 1, n_steps)
+                    progress(min(int(round(t / dt)), n_steps), n_steps)
     except SingularConfigurationError as exc:
         status, msg = SolverStatus.SINGULAR_JACOBIAN, str(exc)
     T_arr, V_arr = np.array(T_hist), np.array(V_hist)
@@ -506,13 +536,24 @@ def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatAr
     g0 = contact_gaps(model, q0)
     g1 = contact_gaps(model, q)
     candidates = []
+    last = {e.pair: e for e in events}
+    force_tol = 1e-9 * max(1.0, max((abs(x) for x in list(f0.values()) + list(f1.values())), default=1.0))
+    gap_tol = 1e-12 * model.length_scale
     for n in opts.unilateral:
-        if n not in dyn.released and f1[n] < 0.0:
+        if n not in dyn.released and f1[n] < -force_tol:
             frac = f0[n] / (f0[n] - f1[n]) if f0[n] > 0 else 0.0
-            candidates.append((frac, n, "release"))
-        elif n in dyn.released and g1[n] < 0.0:
+            kind = "release"
+        elif n in dyn.released and g1[n] < -gap_tol:
             frac = g0[n] / (g0[n] - g1[n]) if g0[n] > 0 else 0.0
-            candidates.append((frac, n, "engage"))
+            kind = "engage"
+        else:
+            continue
+        previous = last.get(n)
+        if frac <= 0.0 and previous is not None and previous.t >= t - 1e-15 and previous.kind != kind:
+            # the opposite switch at the very instant of the last one: numerical chatter of a
+            # grazing contact; keep the mode for this step
+            continue
+        candidates.append((frac, n, kind))
     if not candidates:
         return q, v, a, lam, t + h
     frac, name, kind = min(candidates)
@@ -528,7 +569,7 @@ def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatAr
         from .impact import _impact_solve
         v = _impact_solve(model, q, v, None, opts.restitution, dyn.released, restitution_pairs={name})[0]
     q, v = _project(model, q, v, dyn.released)
-    if part is not None and not part.fixed:
+    if part is not None:
         part.choose(constraints_with_modes(model, q, None, dyn.released)[1])
     a, lam = dyn.accel(q, v, t + h_event, baumgarte=opts.method == "ede")
     events.append(ContactEvent(t + h_event, name, kind))
@@ -576,10 +617,9 @@ def _run_adaptive(dyn: _Dynamics, part: _Partition | None, q: FloatArray, v: Flo
                 raise SingularConfigurationError(f"adaptive integrator failed at t = {t:.6g} s: {sol.message}")
             y = sol.y[:, -1]
             q, v = part.complete(q_ref, y[:I.size], y[I.size:], dyn.released)
-            if not part.fixed:
-                J = constraints_with_modes(model, q, None, dyn.released)[1]
-                if part.condition(J) > opts.repartition_cond:
-                    part.choose(J)
+            J = constraints_with_modes(model, q, None, dyn.released)[1]
+            if not part.consistent(J, opts.repartition_cond):
+                part.choose(J)
         t += h
         a, lam = dyn.accel(q, v, t)
         if (k + 1) % opts.output_every == 0 or k == n_out - 1:
