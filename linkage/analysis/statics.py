@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from ..compiled import Model, compile_linkage, configuration_from_body_poses
 from ..constraints import _row_plan, body_poses, joint_variable_rows, residual_and_jacobian
+from ._common import column_scale
 from ..exceptions import ModelError
 from ..loads import ElementState, evaluate_loads, joint_dual_wrench
 from ..model import JointType, Linkage, LinkageBuilder
@@ -219,10 +220,15 @@ def _to_joint_frame(W: FloatArray, R2: FloatArray, p2: FloatArray) -> FloatArray
 
 
 def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
-                  elements: Sequence[Any] | None = None, tol: float = 1e-9) -> StaticForcesResult:
+                  elements: Sequence[Any] | None = None, tol: float = 1e-7) -> StaticForcesResult:
     """Static forces at the closed configuration ``q`` (nq,) under the linkage's elements (or
     ``elements``) and gravity, with the variables of the ``inputs`` joints held by unknown input
     (driving) forces.
+
+    ``tol`` is the relative singular-value tolerance of the unit-free equilibrium matrix
+    (default 1e-7, IMP's ZERO(SYSTEM)): a configuration singular to within it is treated as
+    singular (its near-self-stress is indeterminate, loads on its near-mobility unbalanced)
+    rather than answered with arbitrarily large forces.
 
     Returns
     -------
@@ -245,11 +251,19 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
     A = np.hstack([Phi_q.T, D.T])
     b = -loads.Q
     scale = max(1.0, float(np.max(np.abs(b))) if b.size else 1.0)
+    # unit-free system (rank and indeterminacy must not depend on the unit of length): rows of
+    # length coordinates times L, multipliers of length rows (forces) and length inputs times 1/L
+    L = model.length_scale
+    row_s = column_scale(model)
+    _, _, in_angle = joint_variable_rows(model, q, names) if names else (None, None, np.zeros(0, bool))
+    x_s = np.concatenate([np.where(model.row_is_length, 1.0 / L, 1.0), np.where(in_angle, 1.0, 1.0 / L)])
     if A.shape[1]:
-        U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+        As = A * row_s[:, None] * x_s[None, :]
+        U, sv, Vt = np.linalg.svd(As, full_matrices=True)
         rank = int(np.sum(sv > tol * max(1.0, float(sv[0])))) if sv.size else 0
-        x = Vt[:rank].T @ ((U[:, :rank].T @ b) / sv[:rank]) if rank else np.zeros(A.shape[1])
-        null = Vt[rank:].T
+        y = Vt[:rank].T @ ((U[:, :rank].T @ (b * row_s)) / sv[:rank]) if rank else np.zeros(A.shape[1])
+        x = x_s * y
+        null = Vt[rank:].T                      # null directions of the scaled unknowns y
     else:
         rank, x, null = 0, np.zeros(0), np.zeros((0, 0))
     residual = float(np.max(np.abs(A @ x - b))) if b.size else 0.0
@@ -329,7 +343,8 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
         comps: list[float | None] = []
         for i in range(6):
             c = locC[i]
-            if null.size and np.linalg.norm(null.T @ c) > 1e-7 * max(1.0, np.linalg.norm(c)):
+            cs = c * x_s                         # the functional in the scaled unknowns
+            if null.size and np.linalg.norm(null.T @ cs) > 1e-7 * max(1e-300, np.linalg.norm(cs)):
                 comps.append(None)
                 indeterminate += 1
             else:
@@ -387,7 +402,7 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
         body_res = max(body_res, float(np.max(np.abs(total))))
     status = SolverStatus.CONVERGED
     msg = "static equilibrium solved"
-    if residual > tol * scale * 1e3:
+    if residual > 1e-6 * scale:
         status = SolverStatus.INFEASIBLE
         msg = (f"the applied loads cannot be held by the constraints and inputs {names}: unbalanced "
                f"generalised force {residual:.3e}; the mechanism would move (give inputs for its "
