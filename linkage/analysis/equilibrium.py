@@ -111,15 +111,19 @@ def _lagrangian_gradient(model: Model, q: FloatArray, lam: FloatArray, tau: Floa
 
 
 def reduced_stiffness(model: Model, q: FloatArray, names: list[str], N: FloatArray, h: float = 1e-6,
-                      scheme: str = "central") -> tuple[FloatArray, FloatArray]:
+                      scheme: str = "central", known: tuple[Any, FloatArray, FloatArray] | None = None
+                      ) -> tuple[FloatArray, FloatArray]:
     """Reduced stiffness K_r = N^T (d^2 L / dq^2) N (f, f) of the Lagrangian
     L = V - lambda . Phi - tau . (x - x_held) on the admissible directions N, by central (or, with
     ``scheme="forward"``, forward: half the cost, relative error ~1e-6) differences of its
     gradient (multipliers from the least-squares balance at q); also the reduced generalised
-    force N^T Q (f,)."""
-    loads = evaluate_loads(model, q, wrenches=False)
-    _, J = residual_and_jacobian(model, q)
-    D = joint_variable_rows(model, q, names)[1] if names else np.zeros((0, model.nv))
+    force N^T Q (f,). ``known`` = (loads, Phi_q, D) already evaluated at q."""
+    if known is None:
+        loads = evaluate_loads(model, q, wrenches=False)
+        _, J = residual_and_jacobian(model, q)
+        D = joint_variable_rows(model, q, names)[1] if names else np.zeros((0, model.nv))
+    else:
+        loads, J, D = known
     A = np.hstack([J.T, D.T])
     x = np.linalg.lstsq(A, -loads.Q, rcond=None)[0] if A.shape[1] else np.zeros(0)
     lam, tau = x[:J.shape[0]], x[J.shape[0]:]
@@ -175,12 +179,12 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     loads = evaluate_loads(model, q, wrenches=False)
     force_scale = max(1.0, float(np.max(np.abs(loads.Q))))
     while True:
-        N, _, _ = _free_basis(model, q, names)
+        N, J_q, D_q = _free_basis(model, q, names)
         if N.shape[1] == 0:
             status, msg = SolverStatus.CONVERGED, "no free coordinate: the linkage is held rigid"
             K, g = np.zeros((0, 0)), np.zeros(0)
             break
-        K, g = reduced_stiffness(model, q, names, N, opts.fd_step, scheme="forward")
+        K, g = reduced_stiffness(model, q, names, N, opts.fd_step, scheme="forward", known=(loads, J_q, D_q))
         gnorm = float(np.max(np.abs(g)))
         if gnorm <= opts.force_tol * force_scale:
             status, msg = SolverStatus.CONVERGED, "converged"
