@@ -1,5 +1,5 @@
-"""``arthrolab knee pulse | impact | figures``: the 2D dynamic knee of :mod:`knee_models.engin_2d`
-(argument parsing and printing only). Call :func:`register_knee_commands` with the ``knee``
+"""``arthrolab knee pulse | impact | kick | figures``: the 2D dynamic knees of :mod:`knee_models.engin_2d`
+and :mod:`knee_models.patella_2d` (argument parsing and printing only). Call :func:`register_knee_commands` with the ``knee``
 sub-parser group; every command prints exactly one JSON document on stdout with ``--json``."""
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from . import engin_2d
+from . import engin_2d, patella_2d
 
 
 def _clean(x: Any) -> Any:
@@ -92,6 +92,34 @@ def cmd_impact(args: argparse.Namespace) -> int:
     return 0 if doc["status"] == "converged" else 1
 
 
+def kick_document(args: argparse.Namespace) -> dict[str, Any]:
+    """The JSON document of ``knee kick`` (peaks; the series with ``--series``)."""
+    r = patella_2d.kick(amplitude_N=args.amplitude, duration_s=args.duration, t_end_s=args.t_end, dt_s=args.dt,
+                        gravity=args.gravity)
+    doc: dict[str, Any] = dict(r.summary())
+    if args.series:
+        doc.update(t_s=r.t_s, flexion_deg=r.flexion_deg, tibiofemoral_force_N=r.tibiofemoral_force_N,
+                   patellofemoral_force_N=r.patellofemoral_force_N, quadriceps_force_N=r.quadriceps_force_N,
+                   tibial_angular_acceleration_rad_s2=r.tibial_angular_acceleration_rad_s2)
+    if args.plot:
+        patella_2d.plot_kick(r, args.plot)
+    return doc
+
+
+def cmd_kick(args: argparse.Namespace) -> int:
+    doc = kick_document(args)
+    if args.json:
+        _emit(doc)
+    else:
+        print(f"three-body knee kick ({args.amplitude:g} N quadriceps exp-sine, {args.duration:g} s, dt {args.dt:g} s):"
+              f" {doc['status']}")
+        print(f"  peak tibial angular acceleration {doc['peak_tibial_angular_acceleration_rad_s2']:.0f} rad/s^2 "
+              f"(seed ~{doc['seed_peak_tibial_angular_acceleration_rad_s2']:.0f})")
+        print(f"  peak tibio-femoral {doc['peak_tibiofemoral_force_N']:.0f} N, patello-femoral "
+              f"{doc['peak_patellofemoral_force_N']:.0f} N, least flexion {doc['min_flexion_deg']:.1f} deg")
+    return 0 if doc["status"] == "converged" else 1
+
+
 def cmd_figures(args: argparse.Namespace) -> int:
     paths = engin_2d.write_figures(args.out, dt_s=args.dt)
     doc = {"out": str(args.out), "figures": [str(p) for p in paths], "status": "converged"}
@@ -103,7 +131,7 @@ def cmd_figures(args: argparse.Namespace) -> int:
 
 
 def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
-    """Add ``pulse``, ``impact`` and ``figures`` to an existing ``knee`` sub-parser group."""
+    """Add ``pulse``, ``impact``, ``kick`` and ``figures`` to an existing ``knee`` sub-parser group."""
     setups = sorted(engin_2d.SETUPS)
     p = knee_subparsers.add_parser("pulse", help="2D Engin-Moeinzadeh knee: response to an external pulse")
     p.add_argument("--setup", choices=setups, default=engin_2d.ENGIN_MOEINZADEH_1983.name)
@@ -126,6 +154,16 @@ def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse
     q.add_argument("--dt", type=float, default=1e-4)
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=cmd_impact)
+    k = knee_subparsers.add_parser("kick", help="three-body knee (tibia + patella): quadriceps kicking pulse")
+    k.add_argument("--amplitude", type=float, default=patella_2d.KICK_QUADRICEPS_N, help="quadriceps peak [N]")
+    k.add_argument("--duration", type=float, default=patella_2d.KICK_DURATION_S, help="pulse duration [s]")
+    k.add_argument("--t-end", dest="t_end", type=float, default=None, help="run length [s] (default: duration)")
+    k.add_argument("--dt", type=float, default=1e-4, help="time step [s]")
+    k.add_argument("--gravity", action="store_true")
+    k.add_argument("--series", action="store_true", help="include the time series in the JSON")
+    k.add_argument("--plot", default=None, help="write a figure to this file")
+    k.add_argument("--json", action="store_true")
+    k.set_defaults(func=cmd_kick)
     f = knee_subparsers.add_parser("figures", help="2D knee: write the figures")
     f.add_argument("--out", required=True)
     f.add_argument("--dt", type=float, default=5e-4)

@@ -24,6 +24,27 @@ Moeinzadeh's own numbers, which are not printed in any seed).
 
 Leg: m = 4 kg, centroidal I = 0.1 kg m^2 (seed 000 section 3.4, Engin & Tumer's impact study; an
 ASSUMPTION for the 1983 pulse runs, whose m and I are not printed).
+
+Impact ratio vs beta (seed 000 Fig 3.10): investigation. The frames of knee_parameters.md
+section 1.1 are used as stated (femoral y distal via the 180 deg ``flip`` frame, tibial v
+proximal, x/u anterior: pinned by the section 1.3 fit, and the posterior condyle being the
+small-radius end of the quartic); no convention error was found. The classical contact impulse of
+this model depends on the flexion angle ONLY through the tibial contact abscissa u_c (the femur is
+fixed, beta is measured in tibial axes), and at beta = 0 it is compressive iff u_c < +1.4 mm
+(contact posterior of the tibial axis through the mass centre). Numbers at 35 deg (m = 4 kg,
+I = 0.1 kg m^2, impulse 0.25 m below the centre), ratio at beta = 0 / peak (beta of the peak):
+u_c = +16.4 mm (the default reference path, :func:`reference_tibial_contact_u`): -0.159 / 1.003
+(100 deg) - the mirror image of Fig 3.10; u_c = +2.7 mm (least ligament energy of the 1993 set,
+:func:`passive_tibial_contact_u`): -0.014 / 1.000 (90 deg); u_c = 0: +0.015 / 0.999 (90 deg);
+u_c = -15...-18 mm: +0.17...+0.20 / 0.99 (80 deg) - the seed's figure. So the mirror is caused by
+the ASSUMED contact path, not by the data or the frames: the reference path moves the tibial
+contact ANTERIORLY with flexion (+7.9 mm at 0 deg to the plateau bottom +21.2 mm at 55 deg), the
+opposite of rollback; Fig 3.9's steep growth with flexion needs the contact to move posteriorly
+with flexion. The ligament-balanced path of the 1993 set does roll back (+9.0, +4.5, +2.7, +0.5,
+-4.0 mm at 0, 20, 35, 45, 55 deg) but only by 13 mm and stays near the tibial axis at 35 deg, so the
+data (section 1.4 attachments, polynomials) give a near-hinge result (peak at 90 deg, ratio at
+beta = 0 about 0). We do not move the contact to -18 mm to match the figure; ``impact_ratio``
+takes ``u_c_m`` or ``contact_path='passive'`` to run any of these.
 """
 from __future__ import annotations
 
@@ -792,12 +813,51 @@ def impulse_direction_body(beta_deg: float) -> FloatArray:
     return np.array([-math.cos(b), math.sin(b), 0.0])
 
 
+def _ligament_energy(setup: LigamentSetup, slack: Mapping[str, float], flexion_deg: float, u_c_m: float) -> float:
+    Ls = ligament_lengths_at(setup, flexion_deg, u_c_m)
+    e = 0.0
+    for L in setup.ligaments:
+        d = Ls[L.name] - slack[L.name]
+        if d <= 0.0:
+            continue
+        if setup.law == "quadratic":
+            e += L.K_N_per_m2 * d ** 3 / 3.0
+        else:
+            L0, eb, k = slack[L.name], setup.transition_strain, L.k_N
+            eps = d / L0
+            e += L0 * (k * eps ** 3 / (12.0 * eb) if eps <= 2.0 * eb
+                       else k * (2.0 * eb) ** 3 / (12.0 * eb) + 0.5 * k * ((eps - eb) ** 2 - eb ** 2))
+    return e
+
+
+def passive_tibial_contact_u(flexion_deg: float, setup: LigamentSetup | None = None, *,
+                             u_range_m: tuple[float, float] = (-0.04, 0.04), n: int = 161) -> float:
+    """Tibial contact abscissa [m] of least ligament strain energy at ``flexion_deg`` [deg] (the
+    unloaded, ligament-balanced contact; grid search on ``u_range_m``; the mid-point of the slack
+    range if every ligament is slack over a range). Default set :data:`ENGIN_TUMER_1993`."""
+    setup = ENGIN_TUMER_1993 if setup is None else setup
+    slack = slack_lengths(setup, 55.0)
+    us = np.linspace(u_range_m[0], u_range_m[1], n)
+    es = np.full(n, np.inf)
+    for i, u in enumerate(us):
+        try:
+            es[i] = _ligament_energy(setup, slack, flexion_deg, float(u))
+        except lk.ModelError:
+            pass
+    zero = us[es <= 1e-12]
+    if zero.size > 1:
+        return float(0.5 * (zero.min() + zero.max()))
+    return float(us[int(np.argmin(es))])
+
+
 def impact_ratio(flexion_deg: float, beta_deg: float = 0.0, *, setup: LigamentSetup | None = None,
                  offset_m: float = 0.25, mass_kg: float = 4.0, inertia_kg_m2: float = 0.1,
-                 u_c_m: float | None = None) -> ImpactRatio:
+                 u_c_m: float | None = None, contact_path: str = "reference") -> ImpactRatio:
     """Seed 000 Figs 3.9-3.10 by :func:`linkage.impact` (classical theory; ligaments carry no
     impulse). The knee is placed at ``flexion_deg`` with the tibial contact at ``u_c_m``
-    (default: :func:`reference_tibial_contact_u`) and hit by a unit impulse 0.25 m below the mass centre.
+    (default: ``contact_path`` 'reference' - :func:`reference_tibial_contact_u`; 'passive' -
+    :func:`passive_tibial_contact_u` of the 1993 set) and hit by a unit impulse 0.25 m below the
+    mass centre. See the module notes: the sign at beta = 0 is set by u_c alone.
 
     Raises
     ------
@@ -807,7 +867,14 @@ def impact_ratio(flexion_deg: float, beta_deg: float = 0.0, *, setup: LigamentSe
     setup = ENGIN_MOEINZADEH_1983 if setup is None else setup
     knee = build_knee(setup, start_flexion_deg=55.0, mass_kg=mass_kg, inertia_kg_m2=inertia_kg_m2,
                       impact_offset_m=offset_m)
-    q, _ = start_configuration(knee.model, flexion_deg, reference_tibial_contact_u(flexion_deg) if u_c_m is None else u_c_m)
+    if u_c_m is None:
+        if contact_path == "reference":
+            u_c_m = reference_tibial_contact_u(flexion_deg)
+        elif contact_path == "passive":
+            u_c_m = passive_tibial_contact_u(flexion_deg)
+        else:
+            raise lk.ModelError(f"unknown contact path {contact_path!r}; known: ['passive', 'reference']")
+    q, _ = start_configuration(knee.model, flexion_deg, u_c_m)
     th = -math.radians(flexion_deg)
     R = np.array([[math.cos(th), -math.sin(th), 0.0], [math.sin(th), math.cos(th), 0.0], [0.0, 0.0, 1.0]])
     P = R @ impulse_direction_body(beta_deg)
@@ -881,8 +948,11 @@ def plot_pulse(resp: PulseResponse, path: str) -> str:
 
 
 def write_figures(out_dir: str, *, dt_s: float = 5e-4, setup: LigamentSetup | None = None) -> list[str]:
-    """Figures in the spirit of seed 001 Figs 5-8 and seed 000 Figs 3.6-3.10 written to ``out_dir``
-    (PNG, matplotlib Agg); returns the paths."""
+    """Figures in the spirit of seed 001 Figs 5-9 and seed 000 Figs 3.6-3.17 written to ``out_dir``
+    (PNG, matplotlib Agg): one response (flexion, contact force, ligament forces, contact paths),
+    ACL force for three durations, contact force for five amplitudes, impact ratio vs flexion and
+    vs beta, the duration sweep (contact impulse, peak force, change of position) and the three-body
+    kick; returns the paths."""
     import os
     import matplotlib
     matplotlib.use("Agg")
@@ -919,9 +989,50 @@ def write_figures(out_dir: str, *, dt_s: float = 5e-4, setup: LigamentSetup | No
     ax[0].plot(fl, [impact_ratio(a, 0.0, setup=setup).contact_impulse_ratio for a in fl], "o-")
     ax[0].set(title="classical contact impulse ratio, beta = 0 (cf. Fig 3.9)", xlabel="flexion [deg]")
     ax[1].plot(be, [impact_ratio(35.0, b, setup=setup).contact_impulse_ratio for b in be], "o-")
+    ax[1].plot(be, [impact_ratio(35.0, b, setup=setup, contact_path="passive").contact_impulse_ratio for b in be],
+               "s--", label="passive (1993 ligament-balanced) contact")
     ax[1].set(title="at 35 deg vs beta (cf. Fig 3.10)", xlabel="beta [deg]")
+    ax[1].legend(["reference path", "passive contact"])
     fig.tight_layout()
     paths.append(os.path.join(out_dir, "impact_ratio.png"))
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
+    # duration sweep (Figs 3.11-3.13), at rest and with 10 rad/s toward extension
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4))
+    for w0, mk in ((0.0, "o-"), (10.0, "s--")):
+        sw = duration_sweep((0.02, 0.01, 0.005, 0.002), initial_angular_velocity_rad_s=w0, setup=setup,
+                            dt_s=min(dt_s, 2.5e-4), method="ede")
+        D = 1e3 * sw.durations_s
+        ax[0].plot(D, sw.contact_impulse_Ns, mk, label=f"w0 = {w0:g} rad/s")
+        ax[1].plot(D, sw.peak_contact_force_N, mk, label=f"w0 = {w0:g} rad/s")
+        ax[2].plot(D, [math.degrees(-float(r.position_change[JOINT][2])) for r in sw.runs], mk,
+                   label=f"w0 = {w0:g} rad/s")
+    if sw.classical_contact_impulse_Ns is not None:
+        ax[0].plot([0.0], [sw.classical_contact_impulse_Ns], "k*", ms=12, label="classical")
+    ax[0].set(title="contact impulse (cf. Fig 3.11)", xlabel="duration [ms]", ylabel="N s")
+    ax[1].set(title="peak contact force (cf. Fig 3.12)", xlabel="duration [ms]", ylabel="N")
+    ax[2].set(title="change of flexion (cf. Fig 3.13)", xlabel="duration [ms]", ylabel="deg")
+    for a in ax:
+        a.legend()
+    fig.tight_layout()
+    paths.append(os.path.join(out_dir, "duration_sweep.png"))
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    from . import patella_2d          # local import: patella_2d imports this module
+    paths.append(patella_2d.plot_kick(patella_2d.kick(dt_s=max(dt_s, 2e-4)), os.path.join(out_dir, "kick_three_body.png")))
     return paths
+
+
+def demo_pulse(out_dir: str) -> dict[str, object]:
+    """One pulse response for ``arthrolab demo``: 100 N rectangular pulse of 0.05 s from 55 deg,
+    MDE + RK4 at a coarse dt = 5e-4 s, run 0.08 s; writes ``knee_pulse.png`` in ``out_dir``
+    and returns a short JSON-able summary (peaks, status, figure path)."""
+    import os
+    os.makedirs(out_dir, exist_ok=True)
+    r = pulse_response(amplitude_N=100.0, duration_s=0.05, t_end_s=0.08, method="mde", integrator="rk4", dt_s=5e-4)
+    path = plot_pulse(r, os.path.join(out_dir, "knee_pulse.png"))
+    return {"model": "engin_2d", "setup": r.setup, "pulse": "rectangular 100 N, 0.05 s", "dt_s": r.dt_s,
+            "peak_contact_force_N": r.peak_contact_force_N, "peak_ligament_force_N": dict(r.peak_ligament_force_N),
+            "max_extension_deg": r.max_extension_deg, "max_hyperextension_deg": r.max_hyperextension_deg,
+            "joint_openings": len(r.open_intervals), "wall_time_s": r.wall_time_s, "status": r.status.value,
+            "figure": path}

@@ -156,6 +156,7 @@ class PinTree:
     def frame_poses(self, q: FloatArray, frames: Sequence[int]) -> tuple[FloatArray, FloatArray]:
         """World positions (n, 3) [m] and rotations (n, 3, 3) of ``frames``."""
         m, d = self.model, self.data
+        assert d is not None, "PinTree.finalize() must be called first"
         pin.framesForwardKinematics(m, d, q[:self._nqp])
         n = len(frames)
         p = np.empty((n, 3))
@@ -170,6 +171,7 @@ class PinTree:
         """Positions (n, 3), rotations (n, 3, 3) and world-aligned Jacobians (n, 6, nv):
         rows 0-2 the velocity of the frame origin, rows 3-5 the angular velocity (world axes)."""
         m, d = self.model, self.data
+        assert d is not None, "PinTree.finalize() must be called first"
         pin.computeJointJacobians(m, d, q[:self._nqp])
         pin.updateFramePlacements(m, d)
         n = len(frames)
@@ -214,6 +216,7 @@ class PinTree:
         the world origin [N m]); returns tau (nv,) and each pin joint's transmitted wrench (6,)
         (force, moment) in its local joint frame (index 0: the universe, zero)."""
         m, d = self.model, self.data
+        assert d is not None, "PinTree.finalize() must be called first"
         nq, nv = self._nqp, self._nvp
         q, v, a = q[:nq], v[:nv], a[:nv]
         if not wrenches:
@@ -244,8 +247,10 @@ class PinTree:
 
     def joint_placements(self, q: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         """World rotation (3, 3) and translation (3,) of every pin joint frame (0: universe)."""
-        pin.forwardKinematics(self.model, self.data, q[:self._nqp])
-        return [(np.array(M.rotation), np.array(M.translation)) for M in self.data.oMi]
+        d = self.data
+        assert d is not None, "PinTree.finalize() must be called first"
+        pin.forwardKinematics(self.model, d, q[:self._nqp])
+        return [(np.array(M.rotation), np.array(M.translation)) for M in d.oMi]
 
     def potential_energy(self, q: FloatArray) -> float:
         """Gravitational potential energy [J] of the tree's bodies."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +15,18 @@ from .joints import LINEAR_TREE_TYPES, joint_motion, pin_coordinates, pin_tree_j
 from .model import HigherPair, Joint, JointType, Linkage
 from .spatial import Pose
 
+if TYPE_CHECKING:
+    from .constraints import _RowPlan
+    from .loads import _LoadsPlan
+
 FloatArray = NDArray[np.float64]
+
+
+class ModelCache(TypedDict, total=False):
+    """Derived evaluation plans a :class:`Model` keeps (filled lazily, never part of its state)."""
+
+    row_plan: _RowPlan          # closure-row index arrays (constraints.py)
+    loads_plan: _LoadsPlan      # point/frame lookups of the linkage's own elements (loads.py)
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,7 +110,7 @@ class Model:
     design_q: FloatArray
     tree_parent: dict[str, tuple[str, str] | None]   # body -> (parent body, joint) in the tree
     pair_records: tuple[PairRecord, ...] = ()
-    cache: dict[str, Any] = field(default_factory=dict, repr=False)   # derived evaluation plans
+    cache: ModelCache = field(default_factory=lambda: ModelCache(), repr=False)   # derived evaluation plans
 
     @property
     def name(self) -> str:
@@ -228,7 +239,7 @@ def _tree_path(parent: dict[str, tuple[str, str] | None], body: str) -> list[tup
     return out
 
 
-def _loop_of_cut(parent: dict[str, tuple[str, str] | None], cut: Joint) -> LoopInfo:
+def _loop_of_cut(parent: dict[str, tuple[str, str] | None], cut: Joint | HigherPair) -> LoopInfo:
     up1 = _tree_path(parent, cut.body1)
     up2 = _tree_path(parent, cut.body2)
     anc1 = [cut.body1] + [parent[b][0] for b, _ in up1]  # type: ignore[index]
@@ -317,8 +328,8 @@ def compile_linkage(linkage: Linkage) -> Model:
             for k, kind in enumerate(kinds):
                 col_len[rec.idx_v + k] = kind == "length"
     design_q = _configuration_from_poses(tree, edges, joint_pin, {b.name: b.design_pose for b in linkage.bodies})
-    for rec in pair_records:
-        design_q[rec.iq:rec.iq + rec.pair.n_params] = rec.pair.params1 + rec.pair.params2
+    for prec in pair_records:
+        design_q[prec.iq:prec.iq + prec.pair.n_params] = prec.pair.params1 + prec.pair.params2
     loops = tuple(_loop_of_cut(parent, c) for c in list(cuts) + list(linkage.higher_pairs))
     return Model(linkage, tree, tuple(records), tuple(r for r in records if not r.is_tree), loops,
                  body_joint, body_place, point_frames, body_frames, row_off, np.array(row_len, dtype=bool),
@@ -358,9 +369,9 @@ def configuration_from_body_poses(model: Model, poses: dict[str, tuple[FloatArra
             edges.append((j, pb, cb, rev))
             joint_pin[j.name] = (rec.pin_joint, rev)
     q = _configuration_from_poses(model.tree, edges, joint_pin, full)
-    for rec in model.pair_records:
-        values = (contact_parameters or {}).get(rec.name)
-        q[rec.iq:rec.iq + rec.pair.n_params] = (rec.pair.params1 + rec.pair.params2) if values is None else values
+    for prec in model.pair_records:
+        values = (contact_parameters or {}).get(prec.name)
+        q[prec.iq:prec.iq + prec.pair.n_params] = (prec.pair.params1 + prec.pair.params2) if values is None else values
     return q
 
 

@@ -146,7 +146,8 @@ _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     """Row-wise cross product of (n, 3) arrays (np.cross is slow for small inputs)."""
-    return np.einsum("ijk,nj,nk->ni", _LEVI_CIVITA, a, b)
+    out: FloatArray = np.einsum("ijk,nj,nk->ni", _LEVI_CIVITA, a, b)
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,7 +180,7 @@ _ROW_SPECS: dict[JointType, list[tuple[str, int, int]]] = {
 def _row_plan(model: Model) -> _RowPlan:
     cached = model.cache.get("row_plan")
     if cached is not None:
-        return cached  # type: ignore[no-any-return]
+        return cached
     pos: list[tuple[int, int, int]] = []
     dot: list[tuple[int, int, int, int]] = []
     off: list[tuple[int, int, int]] = []
@@ -198,8 +199,11 @@ def _row_plan(model: Model) -> _RowPlan:
             else:
                 screws.append((k, row))
             row += 1
-    as_idx = lambda rows, n: tuple(np.array([r[i] for r in rows], dtype=np.int64) for i in range(n))  # noqa: E731
-    plan = _RowPlan(as_idx(pos, 3), as_idx(dot, 4), as_idx(off, 3), tuple(screws), tuple(frames))  # type: ignore[arg-type]
+    def as_idx(rows: Sequence[tuple[int, ...]], n: int) -> list[NDArray[np.int64]]:
+        return [np.array([r[i] for r in rows], dtype=np.int64) for i in range(n)]
+    ip, idt, io = as_idx(pos, 3), as_idx(dot, 4), as_idx(off, 3)
+    plan = _RowPlan((ip[0], ip[1], ip[2]), (idt[0], idt[1], idt[2], idt[3]), (io[0], io[1], io[2]),
+                    tuple(screws), tuple(frames))
     model.cache["row_plan"] = plan
     return plan
 
@@ -252,6 +256,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
             for axis in (x1, y1):
                 res[row] = d @ axis
                 if need_J:
+                    assert jac is not None
                     jac[row] = axis @ (JP1 - JP2) + np.cross(axis, d) @ J1[3:]
                     jac[row, c1] += axis @ (R1 @ e1.dr)
                     jac[row, c2] -= axis @ (R2 @ e2.dr)
@@ -259,6 +264,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
             t2 = T2[:, 0]
             res[row] = nu1 @ t2
             if need_J:
+                assert jac is not None
                 jac[row] = np.cross(nu1, t2) @ dW
                 jac[row, c1] += (R1 @ e1.dnu).T @ t2
                 jac[row, c2] += (R2 @ e2.ddr[:, 0, :]).T @ nu1
@@ -266,6 +272,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
             continue
         res[row:row + 3] = P1 - P2
         if need_J:
+            assert jac is not None
             jac[row:row + 3] = JP1 - JP2
             jac[row:row + 3, c1] += R1 @ e1.dr
             jac[row:row + 3, c2] -= R2 @ e2.dr
@@ -274,6 +281,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
             t2 = T2[:, a]
             res[row] = nu1 @ t2
             if need_J:
+                assert jac is not None
                 jac[row] = np.cross(nu1, t2) @ dW
                 jac[row, c1] += (R1 @ e1.dnu).T @ t2
                 jac[row, c2] += (R2 @ e2.ddr[:, a, :]).T @ nu1
@@ -376,8 +384,9 @@ def constraints_with_modes(model: Model, q: FloatArray, v: FloatArray | None,
             h = 1e-5 / vs
             Jp = _pair_rows(model, model.integrate(q, h * v), True, released)[1]
             Jm = _pair_rows(model, model.integrate(q, -h * v), True, released)[1]
-            g_p = (Jp - Jm) @ v / (2.0 * h)  # type: ignore[operator]
-        gam = np.concatenate([g_c, g_p])  # type: ignore[list-item]
+            assert Jp is not None and Jm is not None
+            g_p = (Jp - Jm) @ v / (2.0 * h)
+        gam = np.concatenate([g_c, g_p])
     return np.concatenate([r_c, r_p]), np.vstack([J_c, J_p]), gam
 
 
@@ -412,8 +421,11 @@ def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
             np.zeros(0), np.zeros((0, nv)) if need_J else None, np.zeros(0) if v is not None else None)
         r_p, J_p = _pair_rows(model, q, need_J)
         res = np.concatenate([r_c, r_p])
-        jac = np.vstack([J_c, J_p]) if need_J else None  # type: ignore[list-item]
-        gam = np.concatenate([g_c, _pair_drift(model, q, v)]) if v is not None else None  # type: ignore[list-item]
+        jac: FloatArray | None = None
+        if need_J:
+            assert J_c is not None and J_p is not None
+            jac = np.vstack([J_c, J_p])
+        gam = np.concatenate([g_c, _pair_drift(model, q, v)]) if v is not None else None
         return res, jac, gam
     return _evaluate_cuts(model, q, need_J, v, m)
 

@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .compiled import Model
+from .compiled import Model, PairRecord
 from .constraints import body_poses, contact_parameters
 from .exceptions import ModelError
-from .model import Linkage, LinkageBuilder
+from .model import HigherPair, Linkage, LinkageBuilder
 from .spatial import Pose
 from .surfaces import principal_curvatures
 
@@ -26,7 +26,12 @@ FloatArray = NDArray[np.float64]
 _FLAT = 1e-9   # |curvature| [1/m] below which the centre of curvature is at infinity
 
 
-def _world_geometry(model: Model, q: FloatArray, name: str):
+def _world_geometry(model: Model, q: FloatArray, name: str
+                    ) -> tuple[PairRecord, HigherPair, FloatArray, FloatArray, FloatArray, FloatArray,
+                               FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Of pair ``name`` at q, in world axes: its record and pair, the contact point on surface 1,
+    both outward normals, principal curvatures and directions of surface 1 then of surface 2,
+    and the z axis of surface 1's frame (the plane normal of planar curves)."""
     rec = next((r for r in model.pair_records if r.name == name), None)
     if rec is None:
         raise ModelError(f"unknown higher pair {name!r}; known: {[r.name for r in model.pair_records]}")

@@ -138,7 +138,7 @@ def _quaternion_xyzw(R: FloatArray) -> FloatArray:
     else:
         s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
         w, x, y, z = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
-    q = np.array([x, y, z, w])
+    q: FloatArray = np.array([x, y, z, w], dtype=float)
     return q / np.linalg.norm(q)
 
 

@@ -13,11 +13,16 @@ from .compiled import Model
 from .constraints import body_poses, joint_variable_rows
 from .exceptions import ModelError
 from .forces import (BlankevoortLaw, BodyTorque, JointDamper, JointForce, JointSpring, Ligament,
-                     PointDamper, PointForce, PointSpring)
+                     LinearSpringLaw, PointDamper, PointForce, PointSpring)
 from .joints import joint_variables
+from .model import Point
 from .timeloads import TimeForce, TimeJointForce
 
 FloatArray = NDArray[np.float64]
+
+#: Cached lookups of :func:`evaluate_loads` for a model's own elements: points by name, the pin
+#: frames to evaluate, point name -> row in those frames, body name -> row, spring laws by name.
+_LoadsPlan = tuple[dict[str, Point], list[int], dict[str, int], dict[str, int], dict[str, LinearSpringLaw]]
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,7 +101,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
     jw: dict[str, FloatArray] = {}
     conservative = True
     dissipative = False
-    plan = model.cache.get("loads_plan") if elements is None else None
+    plan: _LoadsPlan | None = model.cache.get("loads_plan") if elements is None else None
     if plan is None:
         needed = sorted({n for e in elems for n in _points_of(e)})
         body_names = sorted({e.body for e in elems if isinstance(e, BodyTorque)})
@@ -142,11 +147,12 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                 u = u / np.linalg.norm(u)
                 V -= e.magnitude_N * float(u @ P[ip])
             else:
+                assert e.along is not None   # PointForce.validate: exactly one of direction / along
                 d = P[idx[e.along[1]]] - P[idx[e.along[0]]]
-                n = np.linalg.norm(d)
-                if n < 1e-12:
+                nrm = np.linalg.norm(d)
+                if nrm < 1e-12:
                     raise ModelError(f"force {e.name!r}: the points of its line of action coincide")
-                u = d / n
+                u = d / nrm
                 conservative = False
             F = e.magnitude_N * u
             Q += J[ip, :3].T @ F
@@ -157,6 +163,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                 u = np.asarray(e.axis, dtype=float)
                 u = u / np.linalg.norm(u)
             else:
+                assert e.along is not None   # BodyTorque.validate: exactly one of axis / along
                 d = P[idx[e.along[1]]] - P[idx[e.along[0]]]
                 u = d / np.linalg.norm(d)
             M = e.magnitude_Nm * u
@@ -196,22 +203,25 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
             E = 0.0
             if isinstance(e, JointSpring):
                 for k in range(n):
-                    if vals[k] is not None:
+                    vk = vals[k]
+                    if vk is not None:
                         dx = x[k] - e.free_values[k]
                         if is_angle[k]:
                             dx = float(np.angle(np.exp(1j * dx)))
-                        f[k] = -vals[k] * dx
-                        E += 0.5 * vals[k] * dx * dx
+                        f[k] = -vk * dx
+                        E += 0.5 * vk * dx * dx
             elif isinstance(e, JointDamper):
                 xd = D @ vv
                 for k in range(n):
-                    if vals[k] is not None:
-                        f[k] = -vals[k] * xd[k]
+                    vk = vals[k]
+                    if vk is not None:
+                        f[k] = -vk * xd[k]
                 dissipative = True
             else:
                 for k in range(n):
-                    if vals[k] is not None:
-                        f[k] = vals[k]
+                    vk = vals[k]
+                    if vk is not None:
+                        f[k] = vk
                 conservative = False
             Q += D.T @ f
             V += E

@@ -25,7 +25,7 @@ def four_bar_positions(a: float, b: float, c: float, d: float, crank: float, bra
     if L > b + c or L < abs(b - c):
         raise ValueError("four-bar cannot be assembled at this crank angle")
     x = (b * b - c * c + L * L) / (2.0 * L)
-    h = np.sqrt(max(b * b - x * x, 0.0))
+    h = np.sqrt(max(float(b * b - x * x), 0.0))
     u = BD / L
     n = np.array([-u[1], u[0]])
     C = B + x * u + branch * h * n
@@ -57,19 +57,23 @@ def four_bar(a: float = 0.15, b: float = 0.45, c: float = 0.35, d: float = 0.50,
     B, C = four_bar_positions(a, b, c, d, crank, branch)
     A, D = np.zeros(2), np.array([d, 0.0])
     z = (0.0, 0.0, 1.0)
-    p3 = lambda v: (float(v[0]), float(v[1]), 0.0)  # noqa: E731
+
+    def p3(v: FloatArray) -> tuple[float, float, float]:
+        return (float(v[0]), float(v[1]), 0.0)
+
     bld = LinkageBuilder(name)
     bld.add_body("ground", ground=True)
     for body, (P, Q), L in (("crank", (A, B), a), ("coupler", (B, C), b), ("rocker", (D, C), c)):
-        kw = {}
+        pose = Pose(np.eye(3), np.array(p3(P)))
         if masses:
             m = 1.0 * L
             u = np.array(p3((Q - P) / L))
             I_axis = 1e-6 * m  # thin rod: tiny inertia about its own axis
             I_perp = m * L * L / 12.0
-            kw = dict(mass=m, com=0.5 * L * u,
-                      inertia=I_perp * np.eye(3) + (I_axis - I_perp) * np.outer(u, u))
-        bld.add_body(body, pose=Pose(np.eye(3), np.array(p3(P))), **kw)
+            bld.add_body(body, pose=pose, mass=m, com=0.5 * L * u,
+                         inertia=I_perp * np.eye(3) + (I_axis - I_perp) * np.outer(u, u))
+        else:
+            bld.add_body(body, pose=pose)
     psi = float(np.arctan2(C[1] - D[1], C[0] - D[0]))
     # IMP-style frames: A's ground frame along +X and crank frame along AB, so that A is the
     # crank angle; D's rocker frame along DC and ground frame along +X, so that D = -rocker angle.

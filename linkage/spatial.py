@@ -48,7 +48,8 @@ class Pose:
 
     def act(self, point: ArrayLike) -> FloatArray:
         """Point given in B, returned in A [m]."""
-        return self.rotation @ np.asarray(point, dtype=float) + self.translation
+        p: FloatArray = np.asarray(point, dtype=float)
+        return self.rotation @ p + self.translation
 
     def homogeneous(self) -> FloatArray:
         T = np.eye(4)
@@ -129,7 +130,7 @@ def rot_z(angle: float) -> FloatArray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def skew(v: Sequence[float]) -> FloatArray:
+def skew(v: Sequence[float] | FloatArray) -> FloatArray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 

@@ -125,7 +125,7 @@ def reduced_stiffness(model: Model, q: FloatArray, names: list[str], N: FloatArr
     else:
         loads, J, D = known
     A = np.hstack([J.T, D.T])
-    x = np.linalg.lstsq(A, -loads.Q, rcond=None)[0] if A.shape[1] else np.zeros(0)
+    x: FloatArray = np.asarray(np.linalg.lstsq(A, -loads.Q, rcond=None)[0], dtype=float) if A.shape[1] else np.zeros(0)
     lam, tau = x[:J.shape[0]], x[J.shape[0]:]
     f = N.shape[1]
     HN = np.zeros((model.nv, f))
@@ -222,7 +222,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             status = SolverStatus.DIVERGED
             msg = f"no step reduces the {'potential' if loads.conservative else 'reduced force'} (residual {gnorm:.3e})"
             break
-    eigs = np.linalg.eigvalsh(K) if K.size else np.zeros(0)
+    eigs: FloatArray = np.asarray(np.linalg.eigvalsh(K), dtype=float) if K.size else np.zeros(0)
     residual = float(np.max(np.abs(g))) if g.size else 0.0
     return EquilibriumResult(q, status, it, residual, K, N, eigs, _verdict(eigs, opts.stability_tol),
                              loads.potential, tuple(loads.elements), msg, model)

@@ -131,7 +131,7 @@ def _plane_normal(model: Model, q: FloatArray, tol: float = 1e-9) -> FloatArray 
     if not model.records:
         return None
     p, z = _world_axes(model, q)
-    normal = None
+    normal: FloatArray | None = None
     for r, zj in zip(model.records, z):
         if r.type in (JointType.REVOLUTE, JointType.PLANAR):
             if normal is None:

@@ -73,12 +73,12 @@ def _step(JFs: FloatArray, Fs: FloatArray) -> FloatArray:
     """Gauss-Newton step: LU solve for a square system, minimum-norm least squares otherwise."""
     if JFs.shape[0] == JFs.shape[1]:
         try:
-            dx = np.linalg.solve(JFs, -Fs)
+            dx = np.asarray(np.linalg.solve(JFs, -Fs), dtype=float)
             if np.all(np.isfinite(dx)):
                 return dx
         except np.linalg.LinAlgError:
             pass
-    return np.linalg.lstsq(JFs, -Fs, rcond=None)[0]
+    return np.asarray(np.linalg.lstsq(JFs, -Fs, rcond=None)[0], dtype=float)
 
 
 def _newton(model: Model, q: FloatArray, names: list[str], targets: FloatArray,
@@ -105,7 +105,7 @@ def _newton_full(model: Model, q: FloatArray, names: list[str], targets: FloatAr
             dx = _step(JFs, Fs)
         else:
             n = JFs.shape[1]
-            dx = np.linalg.solve(JFs.T @ JFs + mu * np.eye(n), -JFs.T @ Fs)
+            dx = np.asarray(np.linalg.solve(JFs.T @ JFs + mu * np.eye(n), -JFs.T @ Fs), dtype=float)
         step = 1.0
         accepted = False
         while step >= opts.min_step:
@@ -125,7 +125,7 @@ def _newton_full(model: Model, q: FloatArray, names: list[str], targets: FloatAr
             mu = 0.0 if step == 1.0 else mu
             continue
         # Gauss-Newton direction failed: Levenberg-Marquardt damping, growing.
-        sig = np.linalg.norm(JFs, 2) if JFs.size else 1.0
+        sig = float(np.linalg.norm(JFs, 2)) if JFs.size else 1.0
         mu = max(10.0 * mu, 1e-6 * sig * sig)
         if mu > 1e6 * sig * sig:
             return (q, SolverStatus.DIVERGED, it, norm, "residual cannot be reduced (no descent direction)",

@@ -238,7 +238,7 @@ def _project(model: Model, q: FloatArray, v: FloatArray, released: frozenset[str
         Phi, J, _ = constraints_with_modes(model, q, None, released)
         if not Phi.size or np.max(np.abs(Phi)) < 1e-13:
             break
-        q = model.integrate(q, -np.linalg.lstsq(J, Phi, rcond=None)[0])
+        q = model.integrate(q, -np.asarray(np.linalg.lstsq(J, Phi, rcond=None)[0], dtype=float))
     _, J, _ = constraints_with_modes(model, q, None, released)
     if J.shape[0]:
         v = v - np.linalg.lstsq(J, J @ v, rcond=None)[0]
@@ -297,8 +297,9 @@ class _Partition:
             r = int(np.sum(diag > 1e-10 * max(1.0, float(diag[0]) if diag.size else 1.0)))
             full_rank = int(np.linalg.matrix_rank(J * col_s[None, :], tol=1e-10 * max(1.0, float(np.abs(J).max()))))
             if self.fixed and r < full_rank:
-                raise ModelError("mde: the named independent coordinates leave the closure equations singular "
-                                 f"({self.all_names[i] for i in self.user}); name others")
+                named = sorted(self.all_names[i] for i in self.user)
+                raise ModelError(f"mde: the named independent coordinates {named} leave the closure "
+                                 "equations singular; name others")
             self.D = np.sort(candidates[piv[:r]])
         self.I = np.array([i for i in range(nv) if i not in set(self.D.tolist())], dtype=int)
         self.repartitions += 1

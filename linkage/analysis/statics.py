@@ -344,7 +344,7 @@ def static_forces(model: Model, q: FloatArray, inputs: Sequence[str] = (), *,
         for i in range(6):
             c = locC[i]
             cs = c * x_s                         # the functional in the scaled unknowns
-            if null.size and np.linalg.norm(null.T @ cs) > 1e-7 * max(1e-300, np.linalg.norm(cs)):
+            if null.size and np.linalg.norm(null.T @ cs) > 1e-7 * max(1e-300, float(np.linalg.norm(cs))):
                 comps.append(None)
                 indeterminate += 1
             else:

@@ -203,3 +203,36 @@ def test_register_knee_commands_adds_the_subcommands():
     assert ns.func is cli_dynamic.cmd_pulse and ns.t_end == 0.1
     ns = parser.parse_args(["knee", "impact", "--flexion", "35", "--beta", "80"])
     assert ns.func is cli_dynamic.cmd_impact
+
+
+# ---------------------------------------------------------------- impact-ratio investigation (Fig 3.10)
+def test_impact_sign_at_beta0_is_set_by_tibial_contact_position():
+    """Seed 000 Fig 3.10: compressive at beta = 0, peak near 80 deg, tensile at 180. In this model
+    the sign at beta = 0 follows u_c alone (module notes): the figure's shape appears for a contact
+    ~15-18 mm posterior of the tibial axis, the mirror for the reference path's anterior contact."""
+    from knee_models import engin_2d as E
+    post = [E.impact_ratio(35.0, b, u_c_m=-0.018).contact_impulse_ratio for b in range(0, 181, 5)]
+    assert post[0] > 0.15 and post[-1] < -0.15
+    assert 75 <= 5 * int(np.argmax(post)) <= 85
+    ref = [E.impact_ratio(35.0, b).contact_impulse_ratio for b in (0, 180)]
+    assert ref[0] < 0 < ref[1]                                         # the documented mirror
+    assert E.impact_ratio(35.0, 0.0, u_c_m=0.0).contact_impulse_ratio > 0 > \
+        E.impact_ratio(35.0, 0.0, u_c_m=0.003).contact_impulse_ratio     # sign change at u_c ~ +1.4 mm
+
+
+def test_passive_contact_path_rolls_back():
+    from knee_models import engin_2d as E
+    u = [E.passive_tibial_contact_u(a) for a in (0.0, 20.0, 35.0, 55.0)]
+    assert all(a > b for a, b in zip(u, u[1:]))                         # posterior with flexion
+    assert u[2] == pytest.approx(0.0027, abs=1.5e-3)
+
+
+def test_write_figures_and_demo(tmp_path):
+    from knee_models import engin_2d as E
+    paths = E.write_figures(str(tmp_path / "figs"), dt_s=1e-3)
+    assert len(paths) >= 6
+    for p in paths:
+        assert p.endswith(".png") and (tmp_path / "figs" / p.split("/")[-1]).stat().st_size > 1000
+    d = E.demo_pulse(str(tmp_path / "demo"))
+    json.dumps(d)
+    assert d["status"] == "converged" and d["peak_contact_force_N"] > 0
