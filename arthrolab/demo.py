@@ -3,7 +3,8 @@
 Parts: (1) a planar four-bar: mobility (count vs rank), a full-turn closure sweep against
 Freudenstein's closed form, the coupler curve; (2) a spatial linkage with the seed 003 knee
 topology (14 links, 18 joints, 5 loops): mobility, and with one ligament slack a 1-DOF flexion
-sweep; (3) the gait muscle loads of the lower limb (when the ``lowerlimb`` pipeline is present).
+sweep; (3) the IMP knee of seed 003 (repaired deck): its lower-pair force table; (4) one pulse
+response of the Engin-Moeinzadeh 2D dynamic knee; (5) the gait muscle loads of the lower limb.
 """
 from __future__ import annotations
 
@@ -117,6 +118,16 @@ def _imp_knee(out: Path) -> dict[str, Any] | None:
     return {"table": "imp_knee_force_table.txt", "text": table}
 
 
+def _knee_pulse(out: Path) -> dict[str, Any] | None:
+    try:
+        from knee_models.engin_2d import demo_pulse
+    except ImportError:
+        return None
+    summary = demo_pulse(str(out))
+    summary["figure"] = Path(str(summary["figure"])).name
+    return summary
+
+
 def _gait(out: Path) -> dict[str, Any] | None:
     try:
         from lowerlimb.loads import run_gait_loads
@@ -155,6 +166,10 @@ def run_demo(out_dir: str | Path) -> dict[str, Any]:
     if knee is not None:
         doc["imp_knee"] = {"table": knee["table"]}
         doc["imp_knee_table_text"] = knee["text"]
+    _msg("arthrolab demo: 2D dynamic knee (Engin-Moeinzadeh), one pulse response ...")
+    pulse = _knee_pulse(out)
+    if pulse is not None:
+        doc["knee_pulse"] = pulse
     _msg("arthrolab demo: lower-limb gait muscle loads ...")
     gait = _gait(out)
     if gait is not None:
@@ -185,6 +200,12 @@ def _print_summary(doc: dict[str, Any]) -> None:
         print("IMP knee of seed 003, lower-pair model (forces of link 1 on link 2, link 2's joint frame)")
         for line in doc["imp_knee_table_text"].splitlines():
             print("  " + line)
+    if "knee_pulse" in doc:
+        k = doc["knee_pulse"]
+        print("2D dynamic knee (seed 000/001), 100 N rectangular pulse of 0.05 s from 55 deg flexion")
+        print(f"  status {k['status']}: peak contact force {k['peak_contact_force_N']:.1f} N, peak ACL "
+              f"{k['peak_ligament_force_N'].get('ACL', float('nan')):.1f} N, extension to "
+              f"{k['max_extension_deg']:.1f} deg, joint openings {k['joint_openings']}")
     if "gait_loads" in doc:
         g = doc["gait_loads"]
         print("Lower-limb gait muscle loads")

@@ -14,6 +14,7 @@ def test_demo_writes_its_outputs_and_one_json_document(tmp_path, capsys):
     assert doc["four_bar"]["max_error_vs_freudenstein_rad"] < 1e-9
     assert doc["knee_topology"]["rigid_ligaments"]["loops"] == 5
     assert doc["gait_loads"]["frames_converged"] == doc["gait_loads"]["frames"]
+    assert doc["knee_pulse"]["status"] == "converged" and doc["knee_pulse"]["peak_contact_force_N"] > 0
     for name in ("four_bar_coupler_curve.png", "four_bar_sweep.csv", "knee_topology_sweep.png",
-                 "imp_knee_force_table.txt", "summary.json"):
+                 "imp_knee_force_table.txt", "knee_pulse.png", "summary.json"):
         assert (out / name).stat().st_size > 0, name
