@@ -4,35 +4,19 @@ sub-parser group; every command prints exactly one JSON document on stdout with 
 from __future__ import annotations
 
 import argparse
-import json
-import math
-import sys
 from typing import Any
 
-import numpy as np
+
+from ._json import clean, emit
 
 from . import engin_2d, patella_2d
 
 
-def _clean(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _clean(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        return float(x) if math.isfinite(float(x)) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    return x
+_clean = clean
 
 
 def _emit(doc: dict[str, Any]) -> None:
-    json.dump(_clean(doc), sys.stdout, indent=1, allow_nan=False)
-    sys.stdout.write("\n")
+    emit(doc)
 
 
 def pulse_document(args: argparse.Namespace) -> dict[str, Any]:

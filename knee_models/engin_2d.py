@@ -50,8 +50,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -843,7 +842,7 @@ def passive_tibial_contact_u(flexion_deg: float, setup: LigamentSetup | None = N
         try:
             es[i] = _ligament_energy(setup, slack, flexion_deg, float(u))
         except lk.ModelError:
-            pass
+            continue          # no assembly at this contact position: its energy stays infinite
     zero = us[es <= 1e-12]
     if zero.size > 1:
         return float(0.5 * (zero.min() + zero.max()))

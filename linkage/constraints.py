@@ -18,7 +18,7 @@ For a row a.b (a fixed in body i, b in body j): d(a.b)/dt = (a x b).(w_i - w_j).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,7 +26,6 @@ from numpy.typing import NDArray
 from .compiled import JointRecord, Model
 from .joints import joint_variables
 from .model import JointType
-from .spatial import wrap_angle
 
 FloatArray = NDArray[np.float64]
 

@@ -8,11 +8,11 @@ Gravity acts through the bodies' masses and ``Linkage.gravity`` (see :mod:`linka
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol, Sequence
+from dataclasses import dataclass
+from typing import Any, Mapping, Protocol
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from .exceptions import ModelError
 

@@ -3,7 +3,7 @@ energy, element forces, and the wrench each load puts on each body (world axes, 
 the world origin) for joint reactions and body balances."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np

@@ -6,11 +6,11 @@ a :class:`TimeJointForce` applies ``waveform(t)`` [N | N m] on one variable of a
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from .exceptions import DataError, ModelError
 from .forces import _check_positive as _positive

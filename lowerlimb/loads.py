@@ -29,7 +29,6 @@ VI    moving contact  no          six, each satisfied to within 1 % (|R f - b| <
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import time

@@ -2,7 +2,7 @@
 the true, rank-based instantaneous mobility and the finite (local) mobility by continuation."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from ..compiled import Model
 from ..constraints import residual_and_jacobian, scaled
-from ..exceptions import ClosureError, ModelError
+from ..exceptions import ClosureError
 from ..model import JointType
 from ..results import SolverStatus, freeze_arrays
 from ._common import column_scale, numerical_rank

@@ -3,7 +3,7 @@
 FREQUENCY with the inputs held."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np

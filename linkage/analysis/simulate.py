@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..compiled import Model
-from ..constraints import constraints_with_modes, contact_gaps, joint_values, pair_row_count
+from ..constraints import constraints_with_modes, contact_gaps, joint_values
 from ..exceptions import ModelError, SingularConfigurationError
 from ..loads import evaluate_loads
 from ..results import SolverStatus, freeze_arrays

@@ -22,7 +22,7 @@ from ..constraints import _row_plan, body_poses, joint_variable_rows, residual_a
 from ._common import column_scale
 from ..exceptions import ModelError
 from ..loads import ElementState, evaluate_loads, joint_dual_wrench
-from ..model import JointType, Linkage, LinkageBuilder
+from ..model import Linkage, LinkageBuilder
 from ..results import SolverStatus, freeze_arrays
 
 FloatArray = NDArray[np.float64]
@@ -148,7 +148,7 @@ def constraint_row_wrenches(model: Model, q: FloatArray) -> tuple[FloatArray, Fl
     for k, row in plan.screws:
         rec = model.cut_records[k]
         x1, y1, z1 = R1[k].T
-        x2, y2 = R2[k][:, 0], R2[k][:, 1]
+        x2 = R2[k][:, 0]
         d = p2[k] - p1[k]
         A, B = float(y1 @ x2), float(x1 @ x2)
         N = A * A + B * B
