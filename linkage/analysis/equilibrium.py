@@ -25,8 +25,10 @@ class EquilibriumOptions:
     """force_tol: convergence on the reduced generalised force [N | N m] (scaled by the largest
     applied generalised force); max_iter: Newton iterations (IMP ZERO(EQUILIB) default 25);
     trust_radius: initial largest step in unit-free tangent coordinates; fd_step: step of the
-    finite-difference reduced stiffness (forward differences: relative error ~1e-6, which is
-    also the accuracy of the returned stiffness); stability_tol: relative eigenvalue tolerance."""
+    finite-difference reduced stiffness (forward differences: relative error ~1e-6; once a full
+    Newton step has cut the reduced force tenfold, the previous stiffness is carried to the new
+    free basis instead of being recomputed, so the returned stiffness is accurate to about the
+    last step times its rate of change); stability_tol: relative eigenvalue tolerance."""
 
     force_tol: float = 1e-9
     max_iter: int = 50
@@ -178,14 +180,25 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     msg = ""
     loads = evaluate_loads(model, q, wrenches=False)
     force_scale = max(1.0, float(np.max(np.abs(loads.Q))))
+    K_prev: FloatArray | None = None      # stiffness kept from the last iteration (superlinear regime)
+    N_prev: FloatArray | None = None
+    g_prev = np.inf
     while True:
         N, J_q, D_q = _free_basis(model, q, names)
         if N.shape[1] == 0:
             status, msg = SolverStatus.CONVERGED, "no free coordinate: the linkage is held rigid"
             K, g = np.zeros((0, 0)), np.zeros(0)
             break
-        K, g = reduced_stiffness(model, q, names, N, opts.fd_step, scheme="forward", known=(loads, J_q, D_q))
+        g = N.T @ loads.Q
         gnorm = float(np.max(np.abs(g)))
+        if K_prev is not None and N_prev is not None and gnorm < 0.1 * g_prev:
+            # the last full Newton step cut the force tenfold: keep its stiffness, carried to the
+            # new basis (both bases orthonormal in unit-free coordinates), instead of a new FD Hessian
+            T = (N / col_s[:, None]).T @ (N_prev / col_s[:, None])
+            K = T @ K_prev @ T.T
+        else:
+            K, g = reduced_stiffness(model, q, names, N, opts.fd_step, scheme="forward", known=(loads, J_q, D_q))
+            gnorm = float(np.max(np.abs(g)))
         if gnorm <= opts.force_tol * force_scale:
             status, msg = SolverStatus.CONVERGED, "converged"
             break
@@ -212,7 +225,9 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
                 if better:
                     q, loads = trial.q, lt
                     accepted = True
-                    if step_len <= radius:
+                    full_step = step_len <= radius
+                    K_prev, N_prev, g_prev = (K, N, gnorm) if full_step else (None, None, np.inf)
+                    if full_step:
                         radius = min(2.0 * radius, 10.0 * opts.trust_radius)
                     break
             radius *= 0.5
