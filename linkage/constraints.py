@@ -256,7 +256,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
                 res[row] = d @ axis
                 if need_J:
                     assert jac is not None
-                    jac[row] = axis @ (JP1 - JP2) + np.cross(axis, d) @ J1[3:]
+                    jac[row] = axis @ (JP1 - JP2) + _cross3(axis, d) @ J1[3:]
                     jac[row, c1] += axis @ (R1 @ e1.dr)
                     jac[row, c2] -= axis @ (R2 @ e2.dr)
                 row += 1
@@ -264,7 +264,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
             res[row] = nu1 @ t2
             if need_J:
                 assert jac is not None
-                jac[row] = np.cross(nu1, t2) @ dW
+                jac[row] = _cross3(nu1, t2) @ dW
                 jac[row, c1] += (R1 @ e1.dnu).T @ t2
                 jac[row, c2] += (R2 @ e2.ddr[:, 0, :]).T @ nu1
             row += 1
@@ -281,7 +281,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
             res[row] = nu1 @ t2
             if need_J:
                 assert jac is not None
-                jac[row] = np.cross(nu1, t2) @ dW
+                jac[row] = _cross3(nu1, t2) @ dW
                 jac[row, c1] += (R1 @ e1.dnu).T @ t2
                 jac[row, c2] += (R2 @ e2.ddr[:, a, :]).T @ nu1
             row += 1
@@ -330,7 +330,7 @@ def _pair_rows_released(model: Model, q: FloatArray, need_J: bool, released: fro
                 J1, J2 = J[2 * k], J[2 * k + 1]
                 JP1 = J1[:3] - _skew(P1 - o1) @ J1[3:]
                 JP2 = J2[:3] - _skew(P2 - o2) @ J2[3:]
-                jrow = w @ (JP1 - JP2) + np.cross(w, d) @ J2[3:]
+                jrow = w @ (JP1 - JP2) + _cross3(w, d) @ J2[3:]
                 jrow[c1] += w @ (R1 @ e1.dr)
                 jrow[c2] += -w @ (R2 @ e2.dr) + d @ (R2 @ e2.ddr[:, a, :])
                 out_J.append(jrow)
@@ -387,6 +387,11 @@ def constraints_with_modes(model: Model, q: FloatArray, v: FloatArray | None,
             g_p = (Jp - Jm) @ v / (2.0 * h)
         gam = np.concatenate([g_c, g_p])
     return np.concatenate([r_c, r_p]), np.vstack([J_c, J_p]), gam
+
+
+def _cross3(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product of two 3-vectors (np.cross costs ~15 us per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _skew(v: FloatArray) -> FloatArray:

@@ -58,12 +58,17 @@ class PolynomialSurface:
                 raise ModelError(f"polynomial surface: bad term {key!r}: {c!r}")
 
     def height(self, x: float, z: float, dx: int = 0, dz: int = 0) -> float:
+        """d^(dx+dz) f / dx^dx dz^dz at (x, z)."""
         total = 0.0
         for (i, j), c in self.coefficients.items():
             if i < dx or j < dz:
                 continue
-            fi = np.prod(np.arange(i - dx + 1, i + 1)) if dx else 1.0
-            fj = np.prod(np.arange(j - dz + 1, j + 1)) if dz else 1.0
+            fi = 1.0
+            for k in range(i - dx + 1, i + 1):
+                fi *= k
+            fj = 1.0
+            for k in range(j - dz + 1, j + 1):
+                fj *= k
             total += c * fi * fj * x ** (i - dx) * z ** (j - dz)
         return float(total)
 
@@ -135,10 +140,18 @@ class PolynomialCurve:
         if not all(np.isfinite(c) for c in self.coefficients):
             raise ModelError("curve coefficients must be finite")
 
+    def _values(self, x: float) -> tuple[float, float, float]:
+        """f, f', f'' at x by Horner's scheme (the hot path of every contact evaluation)."""
+        f = d1 = d2 = 0.0
+        for c in reversed(self.coefficients):
+            d2 = d2 * x + 2.0 * d1
+            d1 = d1 * x + f
+            f = f * x + float(c)
+        return f, d1, d2
+
     def evaluate(self, s: FloatArray) -> SurfaceEval:
         x = float(s[0])
-        c = np.polynomial.Polynomial(self.coefficients)
-        f, f1, f2 = float(c(x)), float(c.deriv(1)(x)), float(c.deriv(2)(x)) if len(self.coefficients) > 2 else 0.0
+        f, f1, f2 = self._values(x)
         r = np.array([x, f, 0.0])
         dr = np.array([[1.0], [f1], [0.0]])
         ddr = np.zeros((3, 1, 1))
