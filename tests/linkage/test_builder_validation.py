@@ -103,3 +103,15 @@ def test_unknown_names_in_analyses():
         lk.constraint_residual(model, np.zeros(2))
     with pytest.raises(lk.ModelError, match="non-finite"):
         lk.constraint_residual(model, np.full(model.nq, np.nan))
+
+
+def test_frames_given_as_pin_se3_or_three_points_agree():
+    import pinocchio as pin
+    R = lk.frame_from_three_points((0.1, 0.2, 0.0), (0.1, 0.2, 1.0), (1.0, 0.2, 0.0)).rotation
+    models = []
+    for frame in (pin.SE3(R, np.array([0.1, 0.2, 0.0])), ((0.1, 0.2, 0.0), (0.1, 0.2, 1.0), (1.0, 0.2, 0.0))):
+        b = _base()
+        b.add_joint("J", "revolute", "ground", "link", frame1=frame, frame2=frame)
+        models.append(b.build())
+    np.testing.assert_allclose(models[0].joint("J").frame1.rotation, models[1].joint("J").frame1.rotation)
+    np.testing.assert_allclose(models[0].joint("J").frame1.translation, models[1].joint("J").frame1.translation)
