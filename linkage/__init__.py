@@ -33,3 +33,4 @@ from .timeloads import (DecayingSinePulse, HalfSinePulse, RectangularPulse, Tabu
                         TimeJointForce)
 from .constraints import contact_gaps
 from .analysis import PulseRun, PulseSweepResult, impulse_duration_sweep
+from . import constraints, forces, mechanisms, spatial, surfaces, timeloads  # noqa: E402,F401  (public submodules)
