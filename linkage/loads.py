@@ -114,16 +114,27 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
     points, frames, idx, bidx, spring_laws = plan
     if frames:
         P, R_pts, J = model.tree.frame_jacobians(q, frames)
-    for e in elems:
+    # two-point elements: geometry and length rates for all of them in a few array operations
+    two_point = [k for k, e in enumerate(elems) if isinstance(e, (PointSpring, Ligament, PointDamper))]
+    if two_point:
+        ia_all = np.array([idx[elems[k].point_a] for k in two_point])
+        ib_all = np.array([idx[elems[k].point_b] for k in two_point])
+        d_all = P[ib_all] - P[ia_all]
+        L_all = np.sqrt(np.einsum("ij,ij->i", d_all, d_all))
+        if np.min(L_all) < 1e-12:
+            bad = elems[two_point[int(np.argmin(L_all))]].name
+            raise ModelError(f"element {bad!r}: its two points coincide (zero length)")
+        u_all = d_all / L_all[:, None]
+        uJ_all = np.einsum("ni,nij->nj", u_all, J[ib_all, :3] - J[ia_all, :3])   # dL/dv, (n, nv)
+        Ldot_all = uJ_all @ vv
+        slot = {k: i for i, k in enumerate(two_point)}
+    for k_e, e in enumerate(elems):
         if isinstance(e, (PointSpring, Ligament, PointDamper)):
-            ia, ib = idx[e.point_a], idx[e.point_b]
-            d = P[ib] - P[ia]
-            L = float(np.linalg.norm(d))
-            if L < 1e-12:
-                raise ModelError(f"element {e.name!r}: its two points coincide (zero length)")
-            u = d / L
-            Jd = J[ib, :3] - J[ia, :3]
-            L_dot = float(u @ Jd @ vv)
+            i2 = slot[k_e]
+            ia, ib = int(ia_all[i2]), int(ib_all[i2])
+            L = float(L_all[i2])
+            u = u_all[i2]
+            L_dot = float(Ldot_all[i2])
             if isinstance(e, PointDamper):
                 T, E = e.damping_Ns_per_m * L_dot, 0.0
                 dissipative = True
@@ -133,7 +144,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                 if isinstance(law, BlankevoortLaw) and law.damping_Ns > 0:
                     T += law.damping_force(L, L_dot)
                     dissipative = True
-            Q -= T * (u @ Jd)
+            Q -= T * uJ_all[i2]
             V += E
             _add(bw, points[e.point_a].body, T * u, P[ia])
             _add(bw, points[e.point_b].body, -T * u, P[ib])

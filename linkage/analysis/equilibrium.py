@@ -35,7 +35,7 @@ class EquilibriumOptions:
     trust_radius: float = 1.0
     fd_step: float = 1e-6
     stability_tol: float = 1e-8
-    closure: ClosureOptions = field(default_factory=lambda: ClosureOptions(tol=1e-12))
+    closure: ClosureOptions = field(default_factory=lambda: ClosureOptions(tol=1e-11))
 
 
 @dataclass(frozen=True, slots=True)
