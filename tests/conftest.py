@@ -3,8 +3,23 @@ from __future__ import annotations
 
 import warnings
 
+import os
+import tempfile
+
 import numpy as np
 import pytest
+
+# Hypothesis keeps a cache directory (./.hypothesis by default): send it to a temporary folder.
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", tempfile.mkdtemp(prefix="arthrolab-hypothesis-"))
+os.environ.setdefault("MPLCONFIGDIR", tempfile.mkdtemp(prefix="arthrolab-mpl-"))
+from hypothesis import configuration as _hypothesis_configuration  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+_hypothesis_configuration.set_hypothesis_home_dir(os.environ["HYPOTHESIS_STORAGE_DIRECTORY"])
+
+# Deterministic property tests that write nothing outside temporary folders (no example database).
+settings.register_profile("arthrolab", derandomize=True, database=None, deadline=None)
+settings.load_profile("arthrolab")
 # Third-party modules that register warnings filters when first imported: import them before the
 # guard below takes its snapshot, so that it watches only what our code and tests do.
 import scipy.integrate  # noqa: F401
