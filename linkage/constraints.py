@@ -413,6 +413,51 @@ def _pair_drift(model: Model, q: FloatArray, v: FloatArray) -> FloatArray:
     return (Jp - Jm) @ v / (2.0 * h)
 
 
+def _planar_pair_drift(model: Model, q: FloatArray, v: FloatArray) -> FloatArray:
+    """Exact gamma of the engaged planar-curve pair rows, from the motion of the curve frames at
+    zero acceleration and the curves' derivatives up to the third."""
+    recs = model.pair_records
+    frames: list[int] = []
+    for r in recs:
+        frames += [r.frame1, r.frame2]
+    p, R = model.tree.frame_poses(q, frames)
+    lin, ang, acc, alpha = model.tree.frame_motion(q, v, frames)
+    out: list[float] = []
+    for k, rec in enumerate(recs):
+        hp = rec.pair
+        i1, i2 = 2 * k, 2 * k + 1
+        R1, R2 = R[i1], R[i2]
+        w1, w2, al1, al2 = ang[i1], ang[i2], alpha[i1], alpha[i2]
+        s1, s2 = float(q[rec.iq]), float(q[rec.iq + 1])
+        sd1, sd2 = float(v[rec.iv]), float(v[rec.iv + 1])
+        f, f1, f2, f3 = hp.surface1.derivatives(s1)
+        g, g1, g2, g3 = hp.surface2.derivatives(s2)
+        rho1, rho2 = R1 @ np.array([s1, f, 0.0]), R2 @ np.array([s2, g, 0.0])
+        t1, t2 = R1 @ np.array([1.0, f1, 0.0]), R2 @ np.array([1.0, g1, 0.0])      # dr/ds (world)
+        c1, c2 = R1 @ np.array([0.0, f2, 0.0]), R2 @ np.array([0.0, g2, 0.0])      # d2r/ds2 (world)
+        Pd1 = lin[i1] + _cross3(w1, rho1) + t1 * sd1
+        Pd2 = lin[i2] + _cross3(w2, rho2) + t2 * sd2
+        Pdd1 = (acc[i1] + _cross3(al1, rho1) + _cross3(w1, _cross3(w1, rho1)) + 2.0 * sd1 * _cross3(w1, t1)
+                + c1 * sd1 ** 2)
+        Pdd2 = (acc[i2] + _cross3(al2, rho2) + _cross3(w2, _cross3(w2, rho2)) + 2.0 * sd2 * _cross3(w2, t2)
+                + c2 * sd2 ** 2)
+        d = (rho1 + p[i1]) - (rho2 + p[i2])
+        dd, ddd = Pd1 - Pd2, Pdd1 - Pdd2
+        for axis in (R1[:, 0], R1[:, 1]):
+            wa = _cross3(w1, axis)
+            out.append(float(ddd @ axis + 2.0 * dd @ wa + d @ (_cross3(al1, axis) + _cross3(w1, wa))))
+        nu = R1 @ np.array([-f1, 1.0, 0.0])
+        dnu = R1 @ np.array([-f2, 0.0, 0.0])
+        ddnu = R1 @ np.array([-f3, 0.0, 0.0])
+        nu_d = _cross3(w1, nu) + dnu * sd1
+        nu_dd = _cross3(al1, nu) + _cross3(w1, _cross3(w1, nu)) + 2.0 * sd1 * _cross3(w1, dnu) + ddnu * sd1 ** 2
+        ddt2 = R2 @ np.array([0.0, g3, 0.0])
+        t_d = _cross3(w2, t2) + c2 * sd2
+        t_dd = _cross3(al2, t2) + _cross3(w2, _cross3(w2, t2)) + 2.0 * sd2 * _cross3(w2, c2) + ddt2 * sd2 ** 2
+        out.append(float(nu_dd @ t2 + 2.0 * nu_d @ t_d + nu @ t_dd))
+    return np.array(out)
+
+
 def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
               ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     m = model.n_constraints
@@ -429,7 +474,12 @@ def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
         if need_J:
             assert J_c is not None and J_p is not None
             jac = np.vstack([J_c, J_p])
-        gam = np.concatenate([g_c, _pair_drift(model, q, v)]) if v is not None else None
+        if v is None:
+            gam = None
+        elif all(p.pair.planar for p in model.pair_records):
+            gam = np.concatenate([g_c, _planar_pair_drift(model, q, v)])
+        else:
+            gam = np.concatenate([g_c, _pair_drift(model, q, v)])
         return res, jac, gam
     return _evaluate_cuts(model, q, need_J, v, m)
 

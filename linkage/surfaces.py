@@ -141,13 +141,19 @@ class PolynomialCurve:
             raise ModelError("curve coefficients must be finite")
 
     def _values(self, x: float) -> tuple[float, float, float]:
-        """f, f', f'' at x by Horner's scheme (the hot path of every contact evaluation)."""
-        f = d1 = d2 = 0.0
+        """The curve and its first two derivatives at x (the hot path of every contact row)."""
+        f, d1, d2, _ = self.derivatives(x)
+        return f, d1, d2
+
+    def derivatives(self, x: float) -> tuple[float, float, float, float]:
+        """The curve and its first three derivatives at x, by Horner's scheme."""
+        f = d1 = d2 = d3 = 0.0
         for c in reversed(self.coefficients):
+            d3 = d3 * x + 3.0 * d2
             d2 = d2 * x + 2.0 * d1
             d1 = d1 * x + f
             f = f * x + float(c)
-        return f, d1, d2
+        return f, d1, d2, d3
 
     def evaluate(self, s: FloatArray) -> SurfaceEval:
         x = float(s[0])
