@@ -1001,10 +1001,10 @@ def write_figures(out_dir: str, *, dt_s: float = 5e-4, setup: LigamentSetup | No
     for w0, mk in ((0.0, "o-"), (10.0, "s--")):
         sw = duration_sweep((0.02, 0.01, 0.005, 0.002), initial_angular_velocity_rad_s=w0, setup=setup,
                             dt_s=min(dt_s, 2.5e-4), method="ede")
-        D = 1e3 * sw.durations_s
-        ax[0].plot(D, sw.contact_impulse_Ns, mk, label=f"w0 = {w0:g} rad/s")
-        ax[1].plot(D, sw.peak_contact_force_N, mk, label=f"w0 = {w0:g} rad/s")
-        ax[2].plot(D, [math.degrees(-float(r.position_change[JOINT][2])) for r in sw.runs], mk,
+        D_ms = 1e3 * sw.durations_s
+        ax[0].plot(D_ms, sw.contact_impulse_Ns, mk, label=f"w0 = {w0:g} rad/s")
+        ax[1].plot(D_ms, sw.peak_contact_force_N, mk, label=f"w0 = {w0:g} rad/s")
+        ax[2].plot(D_ms, [math.degrees(-float(r.position_change[JOINT][2])) for r in sw.runs], mk,
                    label=f"w0 = {w0:g} rad/s")
     if sw.classical_contact_impulse_Ns is not None:
         ax[0].plot([0.0], [sw.classical_contact_impulse_Ns], "k*", ms=12, label="classical")

@@ -125,7 +125,7 @@ def _perp(e: FloatArray) -> FloatArray:
     a = np.cross(e, [1.0, 0.0, 0.0])
     if np.linalg.norm(a) < 0.3:
         a = np.cross(e, [0.0, 1.0, 0.0])
-    return a / np.linalg.norm(a)
+    return np.asarray(a / np.linalg.norm(a), dtype=float)
 
 
 def anatomical_linkage(*, slack: Sequence[str] = (), geometry: AnatomicalGeometry | None = None
@@ -151,9 +151,9 @@ def anatomical_linkage(*, slack: Sequence[str] = (), geometry: AnatomicalGeometr
     # condyles (sphere frame: y_s = femoral Z, so cap -1 is the distal cap) on plateaus
     R_sph = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
     for s in ("medial", "lateral"):
-        n = g.normals[s]
+        n_pl = g.normals[s]
         x_p = np.array([1.0, 0.0, 0.0])
-        R_pl = np.column_stack([x_p, n, np.cross(x_p, n)])
+        R_pl = np.column_stack([x_p, n_pl, np.cross(x_p, n_pl)])
         d = g.contacts[s] - g.centres[s]
         b.add_higher_pair(s, "FR", linkage.SphereSurface(g.radii[s], cap=-1), "A", linkage.PlaneSurface(),
                           frame1=Pose(R_sph, g.centres[s]), frame2=Pose(R_pl, g.contacts[s]),

@@ -390,10 +390,12 @@ def force_table(forces: KneeForces | None = None, *, title: str | None = None) -
         end = h.preload_family[h.min_preload]
         extra = [f"least-preload member ({h.min_preload}, same hold): " + ", ".join(
             f"{k2} {float(v):.1f}" for k2, v in end.items() if k2 != "tibia_residual" and v is not None),
-            f"all members: J = j >= 0, K = j + {float(end['K']):.1f}, "
+            f"all members: J = j >= 0, K = j + {float(end['K']):.1f}, "  # type: ignore[arg-type]
             f"contacts compressive for j >= {max(h.contact_compressive_from.values()):.1f} lbf",
             f"tension-only removal under the hold: {list(h.removal_sequence)} -> {h.final_status}"]
-    fmt = lambda v: "     ????" if v is None else f"{v:9.2f}"  # noqa: E731
+
+    def fmt(v: float | None) -> str:
+        return "     ????" if v is None else f"{v:9.2f}"
     lines = [title or "KNEE FORCE ANALYSIS", f"status: {forces.status} ({forces.message})",
              "forces of link 1 on link 2 in link 2's joint frame [lbf, lbf in]",
              f"{'joint':6s} {'Fu':>9s} {'Fv':>9s} {'Fw':>9s} {'Tu':>9s} {'Tv':>9s} {'Tw':>9s}"]
@@ -560,7 +562,11 @@ def flexible_analysis(deck: Deck | None = None, *,
     deck = deck or read_knee_deck()
     model = linkage.compile_linkage(flexible_linkage(deck, stiffness_lbf_per_in=stiffness_lbf_per_in))
     eq = linkage.equilibrium(model, np.array(model.design_q))
-    lig = {e.name: float(e.force) / FORCE_UNIT_N for e in eq.elements if e.name in LIGAMENTS}
+    lig: dict[str, float] = {}
+    for e in eq.elements:
+        if e.name in LIGAMENTS:
+            assert not isinstance(e.force, tuple)       # two-point ligaments carry a scalar tension
+            lig[e.name] = float(e.force) / FORCE_UNIT_N
     con: dict[str, float | None] = {c: None for c in CONTACT_JOINTS}
     if eq.converged:
         res = linkage.static_forces(model, eq.q)

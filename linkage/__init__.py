@@ -1,4 +1,5 @@
 """linkage: IMP-style mechanism analysis on Pinocchio."""
+from . import exceptions
 from .exceptions import *  # noqa: F401,F403
 from .model import Body, Joint, JointType, Linkage, LinkageBuilder, Point
 from .spatial import Pose, frame_from_three_points
@@ -34,3 +35,26 @@ from .timeloads import (DecayingSinePulse, HalfSinePulse, RectangularPulse, Tabu
 from .constraints import contact_gaps
 from .analysis import PulseRun, PulseSweepResult, impulse_duration_sweep
 from . import constraints, forces, mechanisms, spatial, surfaces, timeloads  # noqa: E402,F401  (public submodules)
+
+__all__ = [  # the exceptions (star import above) and every name imported here
+    *exceptions.__all__,
+    "Body", "Joint", "JointType", "Linkage", "LinkageBuilder", "Point", "Pose",
+    "frame_from_three_points", "Model", "compile_linkage", "constraint_drift",
+    "constraint_jacobian", "constraint_residual", "joint_values", "residual_and_jacobian",
+    "SolverStatus", "AccelerationResult", "ClosureOptions", "ClosureResult",
+    "MobilityOptions", "MobilityResult", "SweepResult", "TopologyResult", "VelocityResult",
+    "acceleration", "close_loops", "grubler_kutzbach", "mobility", "sweep", "topology", "velocity",
+    "ExternalWrench", "InverseDynamicsResult", "inverse_dynamics", "mass_matrix",
+    "joint_variable_rows", "body_poses", "point_positions", "EquilibriumOptions",
+    "EquilibriumResult", "JointReaction", "ModesResult", "StaticForcesResult", "TensionOnlyResult",
+    "equilibrium", "link_tension", "natural_frequencies", "static_forces",
+    "tension_only_static_forces", "BlankevoortLaw", "BodyTorque", "CrowninshieldLaw", "JointDamper",
+    "JointForce", "JointSpring", "Ligament", "LinearSpringLaw", "ParabolicLinearLaw", "PointDamper",
+    "PointForce", "PointSpring", "QuadraticLaw", "evaluate_loads", "configuration_from_body_poses",
+    "HigherPair", "PlaneSurface", "PolynomialCurve", "PolynomialSurface", "SphereSurface",
+    "principal_curvatures", "equivalent_linkage", "contact_parameters", "ContactForce",
+    "ContactEvent", "ImpactResult", "Impulse", "SimulationOptions", "SimulationResult",
+    "coordinate_names", "impact", "simulate", "DecayingSinePulse", "HalfSinePulse",
+    "RectangularPulse", "TabulatedLoad", "TimeForce", "TimeJointForce", "contact_gaps", "PulseRun",
+    "PulseSweepResult", "impulse_duration_sweep", "constraints", "forces", "mechanisms", "spatial",
+    "surfaces", "timeloads"]

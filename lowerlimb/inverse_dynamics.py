@@ -326,7 +326,7 @@ def segment_inverse_dynamics(model: LimbModel, motion: LimbMotion, *,
         ms = [link.body(n).mass or 0.0 for n in names]
         cs = [poses[n][0] @ link.body(n).com + poses[n][1] for n in names]
         mt = float(sum(ms))
-        return mt, sum(mi * ci for mi, ci in zip(ms, cs)) / mt
+        return mt, np.asarray(sum(mi * ci for mi, ci in zip(ms, cs)) / mt, dtype=float)
 
     def angle(poses: dict[str, tuple[FloatArray, FloatArray]], body: str) -> float:
         R = poses[body][0]

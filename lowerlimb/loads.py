@@ -625,7 +625,7 @@ def write_sto(res: GaitLoadsResult, path: str | os.PathLike[str]) -> Path:
 
 def _stance_pct(res: GaitLoadsResult) -> FloatArray:
     t = res.time_s
-    return 100.0 * (t - t[0]) / max(t[-1] - t[0], 1e-12)
+    return np.asarray(100.0 * (t - t[0]) / max(t[-1] - t[0], 1e-12), dtype=float)
 
 
 def plot_muscle_forces(res: GaitLoadsResult, path: str | os.PathLike[str],

@@ -279,7 +279,7 @@ class KneeKinematics:
             return np.array([0.0, -1.0, 0.0])
         u = float(self.tibial_contact(theta_rad)[0] - self.d0_m[0])
         n = np.array([-float(surfaces.tibia(u, 1)), 1.0, 0.0])
-        return -n / np.linalg.norm(n)
+        return np.asarray(-n / np.linalg.norm(n), dtype=float)
 
 
 def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None, *,
@@ -325,14 +325,15 @@ def knee_kinematics(variant: KneeVariant, surfaces: JointSurfaces | None = None,
     s = load_joint_surfaces() if surfaces is None else surfaces
     f = np.asarray(s.femur_coefficients)
     g = np.asarray(s.tibia_coefficients)
-    fd, gd = np.polynomial.polynomial.polyder(f), np.polynomial.polynomial.polyder(g)
+    fd = np.asarray(np.polynomial.polynomial.polyder(f), dtype=float)
+    gd = np.asarray(np.polynomial.polynomial.polyder(g), dtype=float)
     pv = np.polynomial.polynomial.polyval
     u0 = float(tibial_contact_extension_m)
     slope0 = -float(pv(u0, gd))          # eq 11 at theta = 0: f'(x0) = -g'(u0)
     try:
         x0 = brentq(lambda x: float(pv(x, fd)) - slope0, -0.045, 0.0)
-    except ValueError as e:
-        raise ModelError("no full-extension contact on the femoral profile") from e
+    except ValueError as exc:
+        raise ModelError("no full-extension contact on the femoral profile") from exc
     r0 = np.array([x0, -float(pv(x0, f))]) - np.array([u0, float(pv(u0, g))])   # R0(0), eq 8
     e = np.asarray(femoral_origin_m, dtype=float).reshape(2)
     d0 = e + r0               # tibial surface frame origin in the tibia body frame (origin K)
@@ -405,7 +406,7 @@ def thesis_rotation_matrix(theta_rad: float, phi_rad: float, gamma_rad: float) -
     Rz = np.array([[cg, -sg, 0.0], [sg, cg, 0.0], [0.0, 0.0, 1.0]])
     Rx = np.array([[1.0, 0.0, 0.0], [0.0, cp, sp], [0.0, -sp, cp]])
     Ry = np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
-    return Rz @ Rx @ Ry
+    return np.asarray(Rz @ Rx @ Ry, dtype=float)
 
 
 def grood_suntay_angles(R_GF: ArrayLike, R_GT: ArrayLike) -> FloatArray:
@@ -511,8 +512,8 @@ class LimbModel:
 def _combine(parts: Sequence[tuple[float, FloatArray, FloatArray, FloatArray]]
              ) -> tuple[float, FloatArray, FloatArray]:
     """Lump bodies (mass, com, inertia about com, origin offset) into one (same axes)."""
-    m = sum(p[0] for p in parts)
-    c = sum(p[0] * (p[3] + p[1]) for p in parts) / m
+    m = float(sum(p[0] for p in parts))
+    c = np.asarray(sum(p[0] * (p[3] + p[1]) for p in parts) / m, dtype=float)
     Itot = np.zeros((3, 3))
     for mi, ci, Ii, oi in parts:
         r = oi + ci - c
@@ -784,7 +785,7 @@ def muscle_lengths(model: LimbModel, q: ArrayLike) -> FloatArray:
     """Straight-line lengths origin to insertion [m], shape (n,) (via the patella point for the
     quadriceps, which insert on it)."""
     p = limb_pose(model, q)
-    return np.linalg.norm(p.origins_m - p.insertions_m, axis=1)
+    return np.asarray(np.linalg.norm(p.origins_m - p.insertions_m, axis=1), dtype=float)
 
 
 def ligament_forces(model: LimbModel, pose: LimbPose) -> tuple[FloatArray, FloatArray]:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..compiled import Model
 from ..constraints import joint_values, loop_of_row, scaled
@@ -227,7 +227,7 @@ def _tangent(model: Model, JFs: FloatArray, is_angle: NDArray[np.bool_], k: int)
     return sol * column_scale(model), cond
 
 
-def sweep(model: Model, joint: str, values: Sequence[float], q0: FloatArray | None = None,
+def sweep(model: Model, joint: str, values: "ArrayLike", q0: FloatArray | None = None,
           fixed_inputs: Mapping[str, Any] | None = None, options: ClosureOptions | None = None,
           max_subdivisions: int = 8) -> SweepResult:
     """Track one assembly branch while the (single-variable) input ``joint`` runs through
