@@ -20,3 +20,21 @@ def test_gait_loads_cli_json(tmp_path):
     for f in doc["files"]:
         assert Path(f).exists()
     assert (out / "loads_caseIII.sto").read_text().splitlines()[5] == "endheader"
+
+
+def test_gait_loads_all_cases_end_to_end(tmp_path, capsys):
+    """`arthrolab gait loads --case all --json`: one document with the six cases; every frame
+    either converged or infeasible (reported), and the side-by-side figure written."""
+    import json
+
+    from arthrolab.cli import main
+
+    code = main(["gait", "loads", "--case", "all", "--out", str(tmp_path), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code in (0, 1)
+    assert sorted(doc["summary"]) == ["I", "II", "III", "IV", "V", "VI"]
+    for case, s in doc["summary"].items():
+        assert s["failed"] == 0, case                       # no frame ends unsolved and unexplained
+        assert s["converged"] + s["infeasible"] == s["frames"], case
+    assert doc["summary"]["III"]["converged"] == doc["summary"]["III"]["frames"]
+    assert list(tmp_path.glob("*.png")), "no figure written"
