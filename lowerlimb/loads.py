@@ -242,10 +242,9 @@ def build_frame_problems(model: LimbModel, loads: JointLoadSeries, case: str = "
             for i in range(loads.time_s.size)]
 
 
-def _series(x: FloatArray) -> FloatArray:
-    out = np.array(x, dtype=np.float64)
-    out.setflags(write=False)
-    return out
+from .inverse_dynamics import _freeze  # noqa: E402
+
+_series = _freeze       # read-only float copy (lowerlimb.inverse_dynamics)
 
 
 @dataclass(frozen=True)
