@@ -458,6 +458,112 @@ def _planar_pair_drift(model: Model, q: FloatArray, v: FloatArray) -> FloatArray
     return np.array(out)
 
 
+# Scalar 3-vector helpers for the planar-pair hot path (a few Python float operations are far
+# cheaper than numpy calls on 3-element arrays).
+_Vec = tuple[float, float, float]
+
+
+def _c(a: _Vec, b: _Vec) -> _Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _d(a: _Vec, b: _Vec) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _lin(*terms: tuple[float, _Vec]) -> _Vec:
+    """sum of k_i a_i."""
+    x = y = z = 0.0
+    for k, a in terms:
+        x += k * a[0]
+        y += k * a[1]
+        z += k * a[2]
+    return (x, y, z)
+
+
+def _planar_pairs(model: Model, q: FloatArray, v: FloatArray | None, need_J: bool
+                  ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+    """Rows, Jacobian and (v given) exact drift of the engaged planar-curve pairs: the same
+    quantities as :func:`_pair_rows` and :func:`_planar_pair_drift`, computed in one pass with
+    scalar arithmetic."""
+    recs = model.pair_records
+    frames: list[int] = []
+    for r in recs:
+        frames += [r.frame1, r.frame2]
+    if need_J:
+        p, R, J = model.tree.frame_jacobians(q, frames)
+    else:
+        p, R = model.tree.frame_poses(q, frames)
+        J = None
+    if v is not None:
+        lin, ang, acc, alpha = (a.tolist() for a in model.tree.frame_motion(q, v, frames))
+    n = 3 * len(recs)
+    res = np.empty(n)
+    jac = np.zeros((n, model.nv)) if need_J else None
+    gam = np.empty(n) if v is not None else None
+    pl, Rl = p.tolist(), R.transpose(0, 2, 1).tolist()         # Rl[i][k]: column k of R[i]
+    for k, rec in enumerate(recs):
+        hp = rec.pair
+        i1, i2 = 2 * k, 2 * k + 1
+        X1, Y1 = tuple(Rl[i1][0]), tuple(Rl[i1][1])
+        X2, Y2 = tuple(Rl[i2][0]), tuple(Rl[i2][1])
+        s1, s2 = float(q[rec.iq]), float(q[rec.iq + 1])
+        f, f1, f2, f3 = hp.surface1.derivatives(s1)
+        g, g1, g2, g3 = hp.surface2.derivatives(s2)
+        rho1, rho2 = _lin((s1, X1), (f, Y1)), _lin((s2, X2), (g, Y2))
+        t1, t2 = _lin((1.0, X1), (f1, Y1)), _lin((1.0, X2), (g1, Y2))
+        nu = _lin((-f1, X1), (1.0, Y1))
+        o1, o2 = pl[i1], pl[i2]
+        d = tuple(o1[j] + rho1[j] - o2[j] - rho2[j] for j in range(3))
+        row = 3 * k
+        res[row], res[row + 1], res[row + 2] = _d(d, X1), _d(d, Y1), _d(nu, t2)
+        if jac is not None:
+            assert J is not None
+            C1, C2 = [], []
+            dr1 = tuple(d[j] - rho1[j] for j in range(3))
+            for a in (X1, Y1):
+                C1.append(a + _c(a, dr1))
+                C2.append(tuple(-x for x in a) + _c(a, rho2))
+            nt = _c(nu, t2)
+            C1.append((0.0, 0.0, 0.0) + nt)
+            C2.append((0.0, 0.0, 0.0) + tuple(-x for x in nt))
+            jac[row:row + 3] = np.array(C1) @ J[i1] + np.array(C2) @ J[i2]
+            c1, c2 = rec.iv, rec.iv + 1
+            jac[row, c1] += _d(X1, t1)
+            jac[row + 1, c1] += _d(Y1, t1)
+            jac[row, c2] -= _d(X1, t2)
+            jac[row + 1, c2] -= _d(Y1, t2)
+            jac[row + 2, c1] += -f2 * _d(X1, t2)
+            jac[row + 2, c2] += g2 * _d(Y2, nu)
+        if gam is not None:
+            assert v is not None
+            w1, w2, al1, al2 = ang[i1], ang[i2], alpha[i1], alpha[i2]
+            sd1, sd2 = float(v[rec.iv]), float(v[rec.iv + 1])
+            c1w, c2w = _lin((f2, Y1)), _lin((g2, Y2))
+            w1r1, w2r2 = _c(w1, rho1), _c(w2, rho2)
+            Pd1 = _lin((1.0, lin[i1]), (1.0, w1r1), (sd1, t1))
+            Pd2 = _lin((1.0, lin[i2]), (1.0, w2r2), (sd2, t2))
+            Pdd1 = _lin((1.0, acc[i1]), (1.0, _c(al1, rho1)), (1.0, _c(w1, w1r1)), (2.0 * sd1, _c(w1, t1)),
+                        (sd1 * sd1, c1w))
+            Pdd2 = _lin((1.0, acc[i2]), (1.0, _c(al2, rho2)), (1.0, _c(w2, w2r2)), (2.0 * sd2, _c(w2, t2)),
+                        (sd2 * sd2, c2w))
+            dd = _lin((1.0, Pd1), (-1.0, Pd2))
+            ddd = _lin((1.0, Pdd1), (-1.0, Pdd2))
+            for j, a in enumerate((X1, Y1)):
+                wa = _c(w1, a)
+                gam[row + j] = _d(ddd, a) + 2.0 * _d(dd, wa) + _d(d, _lin((1.0, _c(al1, a)), (1.0, _c(w1, wa))))
+            dnu = _lin((-f2, X1))
+            ddnu = _lin((-f3, X1))
+            w1nu = _c(w1, nu)
+            nu_d = _lin((1.0, w1nu), (sd1, dnu))
+            nu_dd = _lin((1.0, _c(al1, nu)), (1.0, _c(w1, w1nu)), (2.0 * sd1, _c(w1, dnu)), (sd1 * sd1, ddnu))
+            w2t2 = _c(w2, t2)
+            t_d = _lin((1.0, w2t2), (sd2, c2w))
+            t_dd = _lin((1.0, _c(al2, t2)), (1.0, _c(w2, w2t2)), (2.0 * sd2, _c(w2, c2w)), (sd2 * sd2, _lin((g3, Y2))))
+            gam[row + 2] = _d(nu_dd, t2) + 2.0 * _d(nu_d, t_d) + _d(nu, t_dd)
+    return res, jac, gam
+
+
 def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
               ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     m = model.n_constraints
@@ -468,18 +574,22 @@ def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
         m_cut = sum(r.type.constraint_rows for r in model.cut_records)
         r_c, J_c, g_c = _evaluate_cuts(model, q, need_J, v, m_cut) if m_cut else (
             np.zeros(0), np.zeros((0, nv)) if need_J else None, np.zeros(0) if v is not None else None)
-        r_p, J_p = _pair_rows(model, q, need_J)
-        res = np.concatenate([r_c, r_p])
+        if model.cache.get("all_pairs_planar") is None:
+            model.cache["all_pairs_planar"] = all(p.pair.planar for p in model.pair_records)
+        if model.cache["all_pairs_planar"]:
+            r_p, J_p, g_p = _planar_pairs(model, q, v, need_J)
+        else:
+            r_p, J_p = _pair_rows(model, q, need_J)
+            g_p = _pair_drift(model, q, v) if v is not None else None
+        res = np.concatenate([r_c, r_p]) if r_c.size else r_p
         jac: FloatArray | None = None
         if need_J:
             assert J_c is not None and J_p is not None
-            jac = np.vstack([J_c, J_p])
-        if v is None:
-            gam = None
-        elif all(p.pair.planar for p in model.pair_records):
-            gam = np.concatenate([g_c, _planar_pair_drift(model, q, v)])
-        else:
-            gam = np.concatenate([g_c, _pair_drift(model, q, v)])
+            jac = np.vstack([J_c, J_p]) if J_c.size else J_p
+        gam = None
+        if v is not None:
+            assert g_c is not None and g_p is not None
+            gam = np.concatenate([g_c, g_p]) if g_c.size else g_p
         return res, jac, gam
     return _evaluate_cuts(model, q, need_J, v, m)
 

@@ -148,8 +148,21 @@ def coordinate_names(model: Model) -> list[str]:
 
 
 # ====================================================================== dynamics core
+class _Evaluation:
+    """What one acceleration evaluation computed at (q, v, t) in a contact mode; reused by the
+    recorder and the event checks when they ask about the same state (same array objects)."""
+
+    __slots__ = ("q", "v", "t", "released", "M", "potential", "Phi", "J", "lam", "contact")
+
+    def __init__(self, q: FloatArray, v: FloatArray, t: float, released: frozenset[str], M: FloatArray,
+                 potential: float, Phi: FloatArray, J: FloatArray, lam: FloatArray) -> None:
+        self.q, self.v, self.t, self.released = q, v, t, released
+        self.M, self.potential, self.Phi, self.J, self.lam = M, potential, Phi, J, lam
+        self.contact: dict[str, float] | None = None
+
+
 class _Dynamics:
-    """Evaluates accelerations and multipliers; counts evaluations."""
+    """Evaluates accelerations and multipliers; counts evaluations; keeps the last evaluation."""
 
     def __init__(self, model: Model, opts: SimulationOptions) -> None:
         self.model = model
@@ -157,13 +170,19 @@ class _Dynamics:
         self.released: frozenset[str] = frozenset()
         self.evaluations = 0
         self.col_s = column_scale(model)
+        g = np.asarray(model.linkage.gravity, dtype=float)
+        self.gravity_potential = bool(np.any(g != 0) and any(b.mass for b in model.linkage.bodies))
+        self.last: _Evaluation | None = None
+        self._contact_memo: list[tuple[FloatArray, FloatArray, frozenset[str], dict[str, float]]] = []
+        self._potential = 0.0
 
     def forces(self, q: FloatArray, v: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
         """M (nv, nv) and F = Q_elements - b (nv,)."""
         m = self.model
-        Q = evaluate_loads(m, q, v, gravity=False, wrenches=False, t=t).Q
+        loads = evaluate_loads(m, q, v, gravity=False, wrenches=False, t=t)
+        self._potential = loads.potential
         b, _ = m.tree.rnea(q, v, np.zeros(m.nv), [], with_forces=False)
-        return m.tree.mass_matrix(q), Q - b
+        return m.tree.mass_matrix(q), loads.Q - b
 
     def accel(self, q: FloatArray, v: FloatArray, t: float, baumgarte: bool = True
               ) -> tuple[FloatArray, FloatArray]:
@@ -174,7 +193,47 @@ class _Dynamics:
         if baumgarte and self.opts.baumgarte is not None:
             al, be = self.opts.baumgarte
             gamma = gamma + 2.0 * al * (J @ v) + be * be * Phi
-        return solve_constrained(M, F, J, -gamma)
+        x, lam = solve_constrained(M, F, J, -gamma)
+        self.last = _Evaluation(q, v, t, self.released, M, self._potential, Phi, J, lam)
+        return x, lam
+
+    def _matches(self, q: FloatArray, v: FloatArray | None = None) -> _Evaluation | None:
+        ev = self.last
+        if ev is not None and ev.q is q and (v is None or ev.v is v) and ev.released == self.released:
+            return ev
+        return None
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """Phi_q at q in the current contact mode (from the last evaluation when it was at q)."""
+        ev = self._matches(q)
+        return ev.J if ev is not None else constraints_with_modes(self.model, q, None, self.released)[1]
+
+    def contact_forces(self, q: FloatArray, lam: FloatArray) -> dict[str, float]:
+        """Normal force of every higher pair at (q, lam) in the current mode, memoised for the
+        last few states asked about (the event check asks about each state twice)."""
+        for mq, ml, rel, out in self._contact_memo:
+            if mq is q and ml is lam and rel == self.released:
+                return out
+        out = contact_normal_forces(self.model, q, lam, self.released)
+        self._contact_memo = [(q, lam, self.released, out)] + self._contact_memo[:2]
+        return out
+
+    def state_record(self, t: float, q: FloatArray, v: FloatArray, lam: FloatArray
+                     ) -> tuple[float, float, float, dict[str, float]]:
+        """(kinetic energy [J], potential energy [J], max |Phi|, contact forces) at a state, from
+        the last evaluation when it was made at that state."""
+        m = self.model
+        ev = self._matches(q, v)
+        if ev is not None and ev.lam is lam and ev.t == t:
+            M, V, Phi = ev.M, ev.potential, ev.Phi
+        else:
+            M = m.tree.mass_matrix(q)
+            V = evaluate_loads(m, q, v, gravity=False, wrenches=False, t=t).potential
+            Phi = constraints_with_modes(m, q, None, self.released)[0]
+        if self.gravity_potential:
+            V += m.tree.potential_energy(q)
+        forces = self.contact_forces(q, lam) if m.pair_records else {}
+        return (0.5 * float(v @ M @ v), float(V), float(np.max(np.abs(Phi))) if Phi.size else 0.0, forces)
 
 
 def solve_constrained(M: FloatArray, F: FloatArray, J: FloatArray, rhs: FloatArray
@@ -279,6 +338,7 @@ class _Partition:
         self.I = np.array(sorted(self.user), dtype=int)
         self.D = np.zeros(0, dtype=int)
         self.repartitions = 0
+        self.col_s = column_scale(model)
 
     def choose(self, J: FloatArray) -> None:
         """Dependent coordinates: the largest pivots of a column-pivoted QR of the unit-free
@@ -306,8 +366,10 @@ class _Partition:
 
     def consistent(self, J: FloatArray, max_cond: float) -> bool:
         """True while the dependent block is square in the rank of J and well conditioned."""
-        col_s = column_scale(self.model)
-        rank = int(np.linalg.matrix_rank(J * col_s[None, :], tol=1e-10 * max(1.0, float(np.abs(J).max())))) if J.size else 0
+        if not J.size:
+            return self.D.size == 0
+        s = np.linalg.svd(J * self.col_s[None, :], compute_uv=False)
+        rank = int(np.sum(s > 1e-10 * max(1.0, float(np.abs(J).max()))))
         return rank == self.D.size and self.condition(J) <= max_cond
 
     def condition(self, J: FloatArray) -> float:
@@ -333,7 +395,8 @@ class _Partition:
             corr = np.zeros(m.nv)
             corr[self.D] = dD
             q = m.integrate(q, corr)
-        _, J, _ = constraints_with_modes(m, q, None, released)
+        else:
+            _, J, _ = constraints_with_modes(m, q, None, released)
         v = np.zeros(m.nv)
         v[self.I] = vI
         if self.D.size:
@@ -447,15 +510,13 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     events: list[ContactEvent] = []
 
     def record(tt: float, qq: FloatArray, vv: FloatArray, ll: FloatArray) -> None:
-        M = model.tree.mass_matrix(qq)
+        T, V, res, forces = dyn.state_record(tt, qq, vv, ll)
         t_hist.append(tt)
         q_hist.append(qq.copy())
         v_hist.append(vv.copy())
-        T_hist.append(0.5 * float(vv @ M @ vv))
-        V_hist.append(evaluate_loads(model, qq, vv, wrenches=False, t=tt).potential)
-        Phi, _, _ = constraints_with_modes(model, qq, None, dyn.released)
-        res_hist.append(float(np.max(np.abs(Phi))) if Phi.size else 0.0)
-        forces = contact_normal_forces(model, qq, ll, dyn.released) if pair_names else {}
+        T_hist.append(T)
+        V_hist.append(V)
+        res_hist.append(res)
         for n in pair_names:
             contact_hist[n].append(forces.get(n, 0.0))
 
@@ -486,7 +547,7 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
                     q, v = _project(model, q, v, dyn.released)
                     a, lam = dyn.accel(q, v, t)
                 if part is not None:
-                    J = constraints_with_modes(model, q, None, dyn.released)[1]
+                    J = dyn.jacobian(q)
                     if not part.consistent(J, opts.repartition_cond):
                         part.choose(J)
                 if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
@@ -532,10 +593,12 @@ def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatAr
         return q, v, a, lam, t + h
     model = dyn.model
     q0, v0, a0, lam0 = state
-    f0 = contact_normal_forces(model, q0, lam0, dyn.released)
-    f1 = contact_normal_forces(model, q, lam, dyn.released)
-    g0 = contact_gaps(model, q0)
-    g1 = contact_gaps(model, q)
+    f0 = dyn.contact_forces(q0, lam0)
+    f1 = dyn.contact_forces(q, lam)
+    if any(n in dyn.released for n in opts.unilateral):
+        g0, g1 = contact_gaps(model, q0), contact_gaps(model, q)
+    else:
+        g0 = g1 = {}
     candidates = []
     last = {e.pair: e for e in events}
     force_tol = 1e-9 * max(1.0, max((abs(x) for x in list(f0.values()) + list(f1.values())), default=1.0))
