@@ -237,8 +237,8 @@ class PinTree:
     def mass_matrix(self, q: FloatArray) -> FloatArray:
         """Joint-space mass matrix (nv, nv) [kg | kg m | kg m^2]."""
         nv = self._nvp
+        # pin 4.1's crba returns the full symmetric matrix (PINOCCHIO_NOTES section 10.4)
         M = np.array(pin.crba(self.model, self.data, q[:self._nqp])).reshape(nv, nv)
-        M = np.triu(M) + np.triu(M, 1).T
         if self.n_extra:
             full = np.zeros((self.nv, self.nv))
             full[:nv, :nv] = M

@@ -126,15 +126,17 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
             raise ModelError(f"element {bad!r}: its two points coincide (zero length)")
         u_all = d_all / L_all[:, None]
         uJ_all = np.einsum("ni,nij->nj", u_all, J[ib_all, :3] - J[ia_all, :3])   # dL/dv, (n, nv)
-        Ldot_all = uJ_all @ vv
+        Ldot_all = (uJ_all @ vv).tolist()
+        L_list = L_all.tolist()
+        T_all = np.zeros(len(two_point))
         slot = {k: i for i, k in enumerate(two_point)}
     for k_e, e in enumerate(elems):
         if isinstance(e, (PointSpring, Ligament, PointDamper)):
             i2 = slot[k_e]
             ia, ib = int(ia_all[i2]), int(ib_all[i2])
-            L = float(L_all[i2])
+            L = L_list[i2]
             u = u_all[i2]
-            L_dot = float(Ldot_all[i2])
+            L_dot = Ldot_all[i2]
             if isinstance(e, PointDamper):
                 T, E = e.damping_Ns_per_m * L_dot, 0.0
                 dissipative = True
@@ -144,7 +146,7 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
                 if isinstance(law, BlankevoortLaw) and law.damping_Ns > 0:
                     T += law.damping_force(L, L_dot)
                     dissipative = True
-            Q -= T * uJ_all[i2]
+            T_all[i2] = T
             V += E
             _add(bw, points[e.point_a].body, T * u, P[ia])
             _add(bw, points[e.point_b].body, -T * u, P[ib])
@@ -242,6 +244,8 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
             states.append(ElementState(e.name, kind, tuple(float(t) for t in f), None, False, float(E)))
         else:
             raise ModelError(f"unknown force element {e!r}")
+    if two_point:
+        Q -= T_all @ uJ_all
     if gravity and any(b.mass for b in model.linkage.bodies):
         g = np.asarray(model.linkage.gravity, dtype=float)
         if np.any(g != 0):

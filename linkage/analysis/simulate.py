@@ -243,7 +243,8 @@ def solve_constrained(M: FloatArray, F: FloatArray, J: FloatArray, rhs: FloatArr
     Raises SingularConfigurationError if the mass matrix is singular on the admissible motions
     (a free motion that carries no mass)."""
     nv = M.shape[0]
-    if J.shape[0]:
+    mc = J.shape[0]
+    if mc:
         U, s, Vt = np.linalg.svd(J)
         r = int(np.sum(s > 1e-10 * max(1.0, float(s[0]))))
         Vr, Nn = Vt[:r].T, Vt[r:].T
@@ -253,16 +254,19 @@ def solve_constrained(M: FloatArray, F: FloatArray, J: FloatArray, rhs: FloatArr
     if Nn.shape[1]:
         Mr = Nn.T @ M @ Nn
         try:
-            c = np.linalg.cholesky(Mr)
+            np.linalg.cholesky(Mr)
         except np.linalg.LinAlgError:
             raise SingularConfigurationError(
                 "the mass matrix is singular on the admissible motions: a free motion carries no "
                 "mass (give the moving links masses, or hold that freedom)") from None
-        z = np.linalg.solve(c.T, np.linalg.solve(c, Nn.T @ (F - M @ x_p)))
-        x = x_p + Nn @ z
+        x = x_p + Nn @ np.linalg.solve(Mr, Nn.T @ (F - M @ x_p))
     else:
         x = x_p
-    lam = np.linalg.lstsq(J.T, M @ x - F, rcond=None)[0] if J.shape[0] else np.zeros(0)
+    if not mc:
+        return x, np.zeros(0)
+    # least-squares multipliers of J^T lam = M x - F from the same SVD (lstsq's cut-off)
+    k = int(np.sum(s > np.finfo(float).eps * max(J.shape) * float(s[0]))) if s.size else 0
+    lam = U[:, :k] @ ((Vt[:k] @ (M @ x - F)) / s[:k])
     return x, lam
 
 
