@@ -99,6 +99,10 @@ def cmd_kick(args: argparse.Namespace) -> int:
               f" {doc['status']}")
         print(f"  peak tibial angular acceleration {doc['peak_tibial_angular_acceleration_rad_s2']:.0f} rad/s^2 "
               f"(seed ~{doc['seed_peak_tibial_angular_acceleration_rad_s2']:.0f})")
+        print(f"  (raw peak at {1e3 * doc['peak_time_s']:.1f} ms; first ligament taut: {doc['first_engaged_ligament']} at "
+              f"{1e3 * (doc['first_ligament_engagement_s'] or float('nan')):.1f} ms; before it: peak "
+              f"{doc['quadriceps_phase_peak_tibial_angular_acceleration_rad_s2']:.0f} rad/s^2, hinge-equivalent "
+              f"{doc['quadriceps_phase_peak_hinge_equivalent_rad_s2']:.0f} rad/s^2)")
         print(f"  peak tibio-femoral {doc['peak_tibiofemoral_force_N']:.0f} N, patello-femoral "
               f"{doc['peak_patellofemoral_force_N']:.0f} N, least flexion {doc['min_flexion_deg']:.1f} deg")
     return 0 if doc["status"] == "converged" else 1

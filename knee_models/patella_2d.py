@@ -22,26 +22,73 @@ Geometry: the patella and groove geometry is NOT printed in any seed. Everything
   frame; the seed's p axis points to the apex, i.e. -x_P here); patella 4.4 cm long, 2 cm thick,
   m = 0.1 kg, I = 2e-5 kg m^2 (a 4.5 x 2 cm plate);
 * quadriceps at the base (x_P, y_P) = (+0.022, -0.010) m, patellar ligament at the apex
-  (-0.020, -0.010) m, tibial tuberosity (u, v) = (0.030, 0.105) m (4.3 cm below the plateau, 3 cm
-  anterior of the tibial axis); the patellar ligament's slack length is its length at the start
-  (55 deg, patellar contact 40 deg distal of anterior on the groove: a 4.9 cm ligament, seed 004's
-  minimum wrap distance 2.2 cm is respected: the ligament line stays > 2.2 cm from the origin);
-  stiffness k = 1e5 N per unit strain (about 2e6 N/m), transition strain 0.01, damper 100 N s/m
-  (numerical: the 0.1 kg patella on a 2e6 N/m ligament rings at ~700 Hz otherwise);
+  (-0.020, -0.010) m, tibial tuberosity (u, v) = (0.055, 0.115) m (3.3 cm below the plateau,
+  5.5 cm anterior of the tibial axis), patella seated at 60 deg distal of anterior on the groove
+  (:class:`PatellaGeometry` holds the values in force; an older version of this note said
+  (0.030, 0.105) and 40 deg); patellar ligament 6.2 cm long at the start, its line > 2.2 cm from
+  the origin (seed 004's minimum wrap distance);
+  stiffness k = 1e5 N per unit strain (k / L0 ~ 1.6e6 N/m; E A with E ~ 0.65-1 GPa, A ~ 100 mm^2),
+  transition strain 0.01, damper 100 N s/m (see "Kick diagnosis" for why this value is kept);
 * ligaments: the section 1.4 attachments of engin_2d, Wismans law, each ligament exactly slack at the
   55 deg start (the 1993 set's full-extension slack lengths put the PCL at ~50 % strain at 55 deg,
   see engin_2d; so this start state is OUR choice, as for the 1983 set).
 
 Kicking run (seed 000): quadriceps force an exponentially decaying sinusoidal pulse (the envelope
 of :class:`linkage.DecayingSinePulse`, assumed: knee_parameters.md section 1.5) of 0.1 s and
-2650 N, from rest at 55 deg flexion. Results and their comparison with the seed (peak tibial
-angular acceleration ~360 rad/s^2; patello-femoral force above the tibio-femoral one) are in
-:func:`kick` and the issue note.
+2650 N "amplitude" (with that envelope the force peaks at 1180 N at 30 ms), from rest at 55 deg
+flexion. The seed reports a peak tibial angular acceleration of ~360 rad/s^2 and PF > TF.
+
+Kick diagnosis (numbers at dt 1e-4 unless stated; :class:`KickResult` carries every series):
+
+* The raw peak |d omega/dt| (1913 / 1916 / 1923 rad/s^2 at dt 5e-4 / 2e-4 / 1e-4, at 36.5-37.2 ms,
+  55.3 deg) does not grow as dt shrinks: it is a finite event, not an impulse. No contact opens or
+  closes in the run (no plastic impact). It is the ACL catching the tibia: with every ligament
+  slack at 55 deg and a frictionless, nearly flat plateau, the patellar-ligament pull slides the tibia
+  anteriorly (the TF contact moves 34 mm on the plateau, u_c 21 -> -13 mm) until the ACL engages at
+  32.7 ms; the ACL (peak ~920 N at 37 ms) turns that translation into rotation. A second hump
+  (~1270 rad/s^2 at 90 ms, flexion 18 deg) is the ACL again, taut near extension (1445 N) while
+  the quadriceps has decayed to 135 N.
+* Before the ACL engages only the patellar ligament and the contact act on the tibia, and
+  alpha = (M_PL,com - s n.F) / (I + m s^2) with s = the contact normal's moment arm about the
+  tibial mass centre (21 mm at the start): because the tibia may slide, its effective inertia is
+  I + m s^2 ~ 0.10 kg m^2, not the hinge value I + m r_c^2 ~ 0.19 kg m^2, and the drive is the
+  moment about the foot of the normal, not about the contact. The patellar ligament passes almost
+  through the mass centre (patellar-tendon angle 26 deg to the tibial axis at the start), so the
+  quadriceps first FLEXES the knee (alpha down to -150 rad/s^2, 55 -> 56.4 deg in 28 ms). The
+  moment arm of the patellar ligament about the contact point is 44-68 mm in this phase.
+* The patellar-ligament force rings at ~200 Hz (tibial sliding mode on the ligament, effective
+  mass ~0.7 kg): the damper, 100 N s/m, is kept: it is a loss factor eta = c omega / (k / L0) ~ 0.08
+  at that mode, of the order reported for tendon (tan delta ~ 0.05-0.1), i.e. physical, not a
+  numerical fix; 25 or 300 N s/m change the peaks by < 3 % (so the ringing is not a damping
+  artefact either).
+* Geometry: the engin_2d tibia at 55 deg sits with its plateau centre 5.8 cm posterior of the
+  epicondylar origin (femoral quartic + plateau-bottom start contact). A tuberosity placed from the
+  Lenhart 2015 tibia (PT insertion 2.1 cm anterior, 2.7 cm distal of the ACL footprint:
+  (u, v) ~ (0.024, 0.123) m here) then gives a 7.5-9 cm patellar ligament at 40-50 deg to the tibial
+  axis: worse than the present (0.055, 0.115). The geometry is therefore NOT changed; a consistent
+  fix needs the start configuration of engin_2d (outside this module).
+
+What changed (and why):
+
+* slack lengths are measured in the CLOSED start configuration (the closure moved the patella
+  ~0.1 mm from the guess and left the patellar ligament 2 N taut at t = 0);
+* :class:`KickResult` keeps the raw peak and adds: ligament force series, the moment-balance
+  acceleration series (no differentiation; agrees with d omega/dt to 1.6 rad/s^2 before the ACL
+  engages at dt 1e-4), the patellar moment arm about the contact, the first ligament engagement,
+  ``quadriceps_phase_peak_tibial_angular_acceleration_rad_s2`` (max |alpha| before it: 671
+  rad/s^2, reached just before the ACL engages, when the contact has slid posterior of the mass
+  centre), ``quadriceps_phase_peak_hinge_equivalent_rad_s2`` (patellar-ligament force x moment
+  arm about the contact / (I + m r_c^2), the quantity of the seed's kind and of the back-of-envelope
+  check: 406 rad/s^2; it is computed from the model's own forces, nothing is fitted to 360), and
+  the peak after a 50 Hz zero-phase low-pass (1114 rad/s^2: the ACL catch survives filtering).
+  None of these reproduces the seed: the seed's 1993 ligaments were not all slack at 55 deg, ours
+  are, and that laxity is what produces the raw peak.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Mapping
 
 import numpy as np
@@ -123,7 +170,9 @@ def _patella_pose(phi_deg: float, geo: PatellaGeometry) -> tuple[FloatArray, Flo
 @dataclass(frozen=True, slots=True)
 class ThreeBodyKnee:
     """A built three-body knee: ``linkage``, compiled ``model``, closed start ``q0`` (nq,),
-    ``slack_lengths_m`` (ACL..LCL and 'patellar_ligament'), ``closure_residual``."""
+    ``slack_lengths_m`` [m] (ACL..LCL and 'patellar_ligament': each element's length in the closed
+    start configuration), ``closure_residual``, tibial ``tibia_mass_kg`` [kg] and centroidal
+    ``tibia_inertia_kg_m2`` [kg m^2]."""
 
     linkage: lk.Linkage
     model: lk.Model
@@ -132,6 +181,8 @@ class ThreeBodyKnee:
     slack_lengths_m: Mapping[str, float]
     geometry: PatellaGeometry
     closure_residual: float
+    tibia_mass_kg: float = 4.0
+    tibia_inertia_kg_m2: float = 0.1
 
     def __post_init__(self) -> None:
         self.q0.setflags(write=False)
@@ -153,19 +204,40 @@ def build_three_body_knee(*, quadriceps: object = None, hamstrings: object = Non
         Bad data, or the start configuration does not close.
     """
     geo = geometry
-    zero = lk.TabulatedLoad((0.0, 1.0), (0.0, 0.0))
     th = -math.radians(start_flexion_deg)
     u_c = E.U_C_PLATEAU_BOTTOM_M
     x_c, x0, y0 = E.contact_configuration(th, u_c)
     R_P, p_P = _patella_pose(geo.start_contact_angle_deg, geo)
     _, s_groove = _groove_point_param(geo.start_contact_angle_deg, geo)
-    # slack lengths at the start configuration
+    # first pass: slack lengths at the closed-form start guess (only the closure uses this model)
     lig_len = E.ligament_lengths_at(E.ENGIN_MOEINZADEH_1983, start_flexion_deg, u_c)
     apex = p_P + R_P @ np.array(_p3(geo.apex_P))
     tub = E._tibia_world(geo.tuberosity_T, x0, y0, th)
-    L_pt = float(np.linalg.norm(tub - apex))
-    slack = dict(lig_len, patellar_ligament=L_pt)
+    guess_slack = dict(lig_len, patellar_ligament=float(np.linalg.norm(tub - apex)))
+    lin, model = _assemble(guess_slack, geo, (x_c, u_c, s_groove), quadriceps, hamstrings, gastrocnemius, mass_kg, inertia_kg_m2, gravity)
+    q_guess = lk.configuration_from_body_poses(
+        model, {"tibia": (_rot(th), np.array([x0, y0, 0.0])), "patella": (R_P, p_P)},
+        {TF_PAIR: np.array([x_c, u_c]), PF_PAIR: np.array([s_groove, 0.0])})
+    res = lk.close_loops(model, q_guess).raise_if_failed()
+    q0 = np.array(res.q)
+    # second pass: every slack length is the element's length in the CLOSED start configuration,
+    # so each ligament (and the patellar ligament) is exactly slack at t = 0 (the closure moves
+    # the patella by ~0.1 mm from the guess: the first pass left the patellar ligament 2 N taut)
+    pos = lk.point_positions(model, q0)
+    slack = {n: float(np.linalg.norm(pos[f"{n}_tibia"] - pos[f"{n}_femur"])) for n in E.LIGAMENT_NAMES}
+    slack["patellar_ligament"] = float(np.linalg.norm(pos["tuberosity"] - pos["patella_apex"]))
+    lin, model = _assemble(slack, geo, (x_c, u_c, s_groove), quadriceps, hamstrings, gastrocnemius, mass_kg, inertia_kg_m2, gravity)
+    r = float(np.max(np.abs(lk.constraint_residual(model, q0)))) if model.nv else 0.0
+    return ThreeBodyKnee(lin, model, q0, float(start_flexion_deg), slack, geo, r, float(mass_kg), float(inertia_kg_m2))
 
+
+def _assemble(slack: Mapping[str, float], geo: PatellaGeometry, params: tuple[float, float, float],
+              quadriceps: object, hamstrings: object, gastrocnemius: object, mass_kg: float,
+              inertia_kg_m2: float, gravity: bool) -> tuple[lk.Linkage, lk.Model]:
+    """The linkage and compiled model with the given slack lengths [m]; ``params`` = start
+    contact parameters (x_c, u_c, s_groove) [m] of the closed-form guess."""
+    zero = lk.TabulatedLoad((0.0, 1.0), (0.0, 0.0))
+    x_c, u_c, s_groove = params
     b = lk.LinkageBuilder("tumer_engin_three_body")
     b.add_body("femur", ground=True)
     b.add_body("tibia", mass=mass_kg, com=(0.0, 0.0, 0.0), inertia=[inertia_kg_m2] * 3)
@@ -191,7 +263,7 @@ def build_three_body_knee(*, quadriceps: object = None, hamstrings: object = Non
         b.add_element(lk.Ligament(L.name, f"{L.name}_femur", f"{L.name}_tibia",
                                   lk.ParabolicLinearLaw(L.k_N, slack[L.name], transition_strain=0.03)))
     b.add_element(lk.Ligament("patellar_ligament", "patella_apex", "tuberosity",
-                              lk.ParabolicLinearLaw(geo.patellar_ligament_k_N, L_pt,
+                              lk.ParabolicLinearLaw(geo.patellar_ligament_k_N, slack["patellar_ligament"],
                                                     transition_strain=geo.patellar_ligament_transition_strain)))
     b.add_element(lk.PointDamper("patellar_ligament_damper", "patella_apex", "tuberosity",
                                  geo.patellar_ligament_damping_Ns_per_m))
@@ -202,13 +274,7 @@ def build_three_body_knee(*, quadriceps: object = None, hamstrings: object = Non
     if gravity:
         b.set_gravity((0.0, -9.81, 0.0))
     lin = b.build()
-    model = lin.compile()
-    q_guess = lk.configuration_from_body_poses(
-        model, {"tibia": (_rot(th), np.array([x0, y0, 0.0])), "patella": (R_P, p_P)},
-        {TF_PAIR: np.array([x_c, u_c]), PF_PAIR: np.array([s_groove, 0.0])})
-    res = lk.close_loops(model, q_guess).raise_if_failed()
-    r = float(np.max(np.abs(res.residual))) if res.residual.size else 0.0
-    return ThreeBodyKnee(lin, model, np.array(res.q), float(start_flexion_deg), slack, geo, r)
+    return lin, lin.compile()
 
 
 # ====================================================================== kicking run
@@ -218,12 +284,91 @@ KICK_DURATION_S = 0.1
 SEED_PEAK_ANGULAR_ACCELERATION = 360.0
 
 
+#: Low-pass cut-off [Hz] of :attr:`KickResult.filtered_peak_tibial_angular_acceleration_rad_s2`:
+#: above the pulse's own content (a 0.1 s exp-sine: fundamental 5 Hz, > 99 % of its energy below
+#: 50 Hz), below the ~200 Hz patellar-ligament / tibial-sliding ringing.
+ACCELERATION_FILTER_CUTOFF_HZ = 50.0
+#: A ligament counts as engaged once its tension exceeds this [N].
+ENGAGEMENT_FORCE_N = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class TibialBalance:
+    """The tibia's rotational balance at one state (all SI, angles positive = extending).
+
+    ``alpha_rad_s2``: I alpha = sum of moments about the tibial mass centre of every force on the
+    tibia (ligaments, patellar ligament + damper, muscles, TF contact normal force) divided by I;
+    ``patellar_force_N``: patellar ligament + damper tension; ``moment_arm_contact_m``: signed
+    perpendicular distance of the patellar-ligament line from the TF contact point;
+    ``normal_offset_m``: s = z . (r_c x n), moment arm of the contact normal about the mass centre;
+    ``alpha_quadriceps_rad_s2``: the acceleration the patellar-ligament force alone gives a tibia
+    that slides freely on a frictionless contact (no ligament taut, velocity terms neglected):
+    alpha = (M_PL,com - s n.F_PL) / (I + m s^2);
+    ``alpha_hinge_rad_s2``: the same force on a tibia hinged at the contact point (no sliding, the
+    brief's back-of-envelope): F_PL d_c / (I + m |r_c|^2)."""
+
+    alpha_rad_s2: float
+    patellar_force_N: float
+    moment_arm_contact_m: float
+    normal_offset_m: float
+    alpha_quadriceps_rad_s2: float
+    alpha_hinge_rad_s2: float
+
+
+def tibial_balance(knee: ThreeBodyKnee, q: FloatArray, v: FloatArray, t: float, tibiofemoral_force_N: float,
+                   model: lk.Model | None = None) -> TibialBalance:
+    """Moment balance of the tibia at (q, v, t) [SI] with the TF normal force [N] (compressive
+    positive; the frictionless contact pushes along the tibial plateau's normal). Independent of the
+    integrator: uses only positions, element forces and the contact force (see :class:`TibialBalance`)."""
+    m = knee.model if model is None else model
+    I, mass = knee.tibia_inertia_kg_m2, knee.tibia_mass_kg
+    R, p = lk.body_poses(m, q)["tibia"]
+    u_c = float(lk.contact_parameters(m, q)[TF_PAIR][1][0])
+    g = np.polynomial.Polynomial(E.TIBIA_COEFFS)
+    r_c = R @ np.array([u_c, float(g(u_c)), 0.0])                       # mass centre -> contact [m]
+    n = R @ np.array([-float(g.deriv()(u_c)), 1.0, 0.0])
+    n /= np.linalg.norm(n)                                              # plateau normal, toward the femur
+    ev = lk.evaluate_loads(m, q, v, t=float(t))
+    W = ev.body_wrenches["tibia"]
+    M_com = float(W[5] - np.cross(p, W[:3])[2]) + float(np.cross(r_c, -tibiofemoral_force_N * n)[2])
+    pts = lk.point_positions(m, q, ["patella_apex", "tuberosity"])
+    d = pts["patella_apex"] - pts["tuberosity"]
+    e = d / np.linalg.norm(d)
+    F = sum(float(x.force) for x in ev.elements if x.name in ("patellar_ligament", "patellar_ligament_damper"))  # type: ignore[arg-type]
+    arm_c = float(np.cross(pts["tuberosity"] - (p + r_c), e)[2])
+    s = float(np.cross(r_c, n)[2])
+    M_pl = float(np.cross(pts["tuberosity"] - p, F * e)[2])
+    a_q = (M_pl - s * float(n @ (F * e))) / (I + mass * s * s)
+    a_h = F * arm_c / (I + mass * float(r_c @ r_c))
+    return TibialBalance(M_com / I, F, arm_c, s, a_q, a_h)
+
+
 @dataclass(frozen=True, slots=True)
 class KickResult:
-    """The kicking run. Series shape (n,): ``t_s``, ``flexion_deg``, ``tibiofemoral_force_N``,
-    ``patellofemoral_force_N`` (compressive positive, 0 while open), ``patellar_ligament_force_N``,
-    ``quadriceps_force_N``, ``tibial_angular_acceleration_rad_s2`` (d^2 theta / dt^2, positive =
-    extending); peaks; ``open_intervals`` per pair [(t_open, t_close | None)]; status etc."""
+    """The kicking run. Series shape (n,) (read-only): ``t_s`` [s], ``flexion_deg`` [deg],
+    ``tibiofemoral_force_N``, ``patellofemoral_force_N`` [N] (compressive positive, 0 while open),
+    ``patellar_ligament_force_N`` [N] (elastic tension), ``quadriceps_force_N`` [N],
+    ``ligament_forces_N`` (ACL, PCL, MCL, LCL -> (n,) [N]), and, all positive = extending [rad/s^2]:
+
+    * ``tibial_angular_acceleration_rad_s2``: d omega / dt of the simulated angular velocity
+      (central differences between output samples, event instants de-duplicated);
+    * ``tibial_angular_acceleration_balance_rad_s2``: the same from the tibia's moment balance at
+      each sample (:func:`tibial_balance`, no differentiation);
+    * ``hinge_equivalent_acceleration_rad_s2``: patellar-ligament force x its moment arm about the
+      TF contact point / (I + m r_c^2): what the quadriceps alone would give a tibia hinged at the
+      contact (``patellar_moment_arm_m`` [m] is that arm).
+
+    Scalars: ``peak_tibial_angular_acceleration_rad_s2`` (raw: max |d omega / dt|, at
+    ``peak_time_s``; in this model it is the ACL catching a tibia that slid anteriorly with every
+    ligament slack, see the module docstring); ``first_ligament_engagement_s`` and
+    ``first_engaged_ligament`` (first tension > :data:`ENGAGEMENT_FORCE_N`; None if none engages);
+    ``quadriceps_phase_peak_tibial_angular_acceleration_rad_s2``: max |d omega / dt| for t before
+    that engagement (the quadriceps-driven phase; the whole run if none engages);
+    ``quadriceps_phase_peak_hinge_equivalent_rad_s2``: max of the hinge-equivalent acceleration in
+    that phase (the quantity of the seed's kind: quadriceps moment / inertia about the knee);
+    ``filtered_peak_tibial_angular_acceleration_rad_s2``: max |alpha| after a zero-phase 2nd-order
+    Butterworth low-pass at :data:`ACCELERATION_FILTER_CUTOFF_HZ`; peak forces, ``min_flexion_deg``,
+    ``patellofemoral_above_tibiofemoral_share`` (fraction of samples with PF > TF), events, status."""
 
     t_s: FloatArray
     flexion_deg: FloatArray
@@ -242,11 +387,25 @@ class KickResult:
     max_closure_residual: float
     status: lk.SolverStatus
     message: str = ""
+    ligament_forces_N: Mapping[str, FloatArray] = field(default_factory=dict)
+    tibial_angular_acceleration_balance_rad_s2: FloatArray = field(default_factory=lambda: np.zeros(0))
+    hinge_equivalent_acceleration_rad_s2: FloatArray = field(default_factory=lambda: np.zeros(0))
+    patellar_moment_arm_m: FloatArray = field(default_factory=lambda: np.zeros(0))
+    peak_time_s: float = float("nan")
+    first_ligament_engagement_s: float | None = None
+    first_engaged_ligament: str | None = None
+    quadriceps_phase_peak_tibial_angular_acceleration_rad_s2: float = float("nan")
+    quadriceps_phase_peak_hinge_equivalent_rad_s2: float = float("nan")
+    filtered_peak_tibial_angular_acceleration_rad_s2: float = float("nan")
+    patellofemoral_above_tibiofemoral_share: float = float("nan")
 
     def __post_init__(self) -> None:
         for a in (self.t_s, self.flexion_deg, self.tibiofemoral_force_N, self.patellofemoral_force_N,
-                  self.patellar_ligament_force_N, self.quadriceps_force_N, self.tibial_angular_acceleration_rad_s2):
+                  self.patellar_ligament_force_N, self.quadriceps_force_N, self.tibial_angular_acceleration_rad_s2,
+                  self.tibial_angular_acceleration_balance_rad_s2, self.hinge_equivalent_acceleration_rad_s2,
+                  self.patellar_moment_arm_m, *self.ligament_forces_N.values()):
             a.setflags(write=False)
+        object.__setattr__(self, "ligament_forces_N", MappingProxyType(dict(self.ligament_forces_N)))
 
     @property
     def converged(self) -> bool:
@@ -259,10 +418,37 @@ class KickResult:
                 "peak_patellofemoral_force_N": self.peak_patellofemoral_force_N,
                 "min_flexion_deg": self.min_flexion_deg,
                 "seed_peak_tibial_angular_acceleration_rad_s2": SEED_PEAK_ANGULAR_ACCELERATION,
+                "peak_time_s": self.peak_time_s,
+                "first_ligament_engagement_s": self.first_ligament_engagement_s,
+                "first_engaged_ligament": self.first_engaged_ligament,
+                "quadriceps_phase_peak_tibial_angular_acceleration_rad_s2":
+                    self.quadriceps_phase_peak_tibial_angular_acceleration_rad_s2,
+                "quadriceps_phase_peak_hinge_equivalent_rad_s2": self.quadriceps_phase_peak_hinge_equivalent_rad_s2,
+                "filtered_peak_tibial_angular_acceleration_rad_s2": self.filtered_peak_tibial_angular_acceleration_rad_s2,
+                "acceleration_filter_cutoff_Hz": ACCELERATION_FILTER_CUTOFF_HZ,
+                "peak_ligament_forces_N": {k: float(np.max(v)) if v.size else 0.0
+                                           for k, v in self.ligament_forces_N.items()},
+                "patellofemoral_above_tibiofemoral_share": self.patellofemoral_above_tibiofemoral_share,
                 "events": [{"t_s": e.t, "pair": e.pair, "kind": e.kind} for e in self.events],
                 "dt_s": self.dt_s, "wall_time_s": self.wall_time_s,
                 "max_closure_residual": self.max_closure_residual,
                 "status": self.status.value, "message": self.message}
+
+
+def _lowpass_peak(t: FloatArray, y: FloatArray, cutoff_hz: float) -> float:
+    """max |y| after a zero-phase 2nd-order Butterworth low-pass at ``cutoff_hz`` [Hz] (resampled
+    on a uniform grid of the median step; NaN if too short or the cut-off is above Nyquist)."""
+    from scipy.signal import butter, filtfilt
+    keep = np.concatenate(([True], np.diff(t) > 0))
+    t, y = t[keep], y[keep]
+    if t.size < 16:
+        return float("nan")
+    h = float(np.median(np.diff(t)))
+    if cutoff_hz >= 0.5 / h:
+        return float("nan")
+    tu = np.arange(t[0], t[-1] + 0.5 * h, h)
+    b, a = butter(2, cutoff_hz * 2.0 * h)
+    return float(np.max(np.abs(filtfilt(b, a, np.interp(tu, t, y)))))
 
 
 def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DURATION_S, t_end_s: float | None = None,
@@ -270,7 +456,7 @@ def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DUR
          geometry: PatellaGeometry = PATELLA_GEOMETRY, gravity: bool = False) -> KickResult:
     """Seed 000 section 3.5 kicking run: quadriceps exp-sine pulse ``amplitude_N`` [N] of
     ``duration_s`` [s] from rest at ``start_flexion_deg`` [deg]; run ``t_end_s`` (default the
-    pulse). Both contacts unilateral.
+    pulse). Both contacts unilateral. See :class:`KickResult` for what is reported.
 
     Raises
     ------
@@ -294,20 +480,41 @@ def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DUR
     w = np.array([float(v[i_th]) for v in res.v])
     keep = np.concatenate(([True], np.diff(t) > 0))          # event instants repeat a time
     acc = np.interp(t, t[keep], np.gradient(w[keep], t[keep])) if keep.sum() > 2 else np.zeros(n)
+    N_tf = np.array(res.contact_forces[TF_PAIR], dtype=float)
+    N_pf = np.array(res.contact_forces[PF_PAIR], dtype=float)
     pl = np.empty(n)
+    ligs = {name: np.empty(n) for name in E.LIGAMENT_NAMES}
+    bal = np.empty(n)
+    hinge = np.empty(n)
+    arm = np.empty(n)
     for k, (tk, q, v) in enumerate(zip(t, res.q, res.v)):
         for e in lk.evaluate_loads(model, q, v, wrenches=False, t=float(tk)).elements:
             if e.name == "patellar_ligament":
                 pl[k] = float(e.force)          # type: ignore[arg-type]
+            elif e.name in ligs:
+                ligs[e.name][k] = float(e.force)        # type: ignore[arg-type]
+        tb = tibial_balance(knee, q, v, float(tk), float(N_tf[k]), model)
+        bal[k], hinge[k], arm[k] = tb.alpha_rad_s2, tb.alpha_hinge_rad_s2, tb.moment_arm_contact_m
     quad = np.array([wave(float(x)) for x in t])
-    N_tf = np.array(res.contact_forces[TF_PAIR], dtype=float)
-    N_pf = np.array(res.contact_forces[PF_PAIR], dtype=float)
+    k_peak = int(np.argmax(np.abs(acc)))
+    engaged = {name: int(np.argmax(f > ENGAGEMENT_FORCE_N)) for name, f in ligs.items() if np.any(f > ENGAGEMENT_FORCE_N)}
+    first = min(engaged, key=lambda x: engaged[x]) if engaged else None
+    t_eng = float(t[engaged[first]]) if first is not None else None
+    phase = t < t_eng if t_eng is not None else np.ones(n, dtype=bool)
+    phase[0] = True
     status, message = res.status, res.message
     if status is lk.SolverStatus.CONVERGED and t[-1] < t_end - 1e-9:
         status, message = lk.SolverStatus.MAX_ITER, f"run stopped at t = {t[-1]:.6g} s before {t_end:.6g} s"
-    return KickResult(t, flex, N_tf, N_pf, pl, quad, acc, float(np.max(np.abs(acc))), float(np.max(N_tf)),
+    return KickResult(t, flex, N_tf, N_pf, pl, quad, acc, float(np.abs(acc[k_peak])), float(np.max(N_tf)),
                       float(np.max(N_pf)), float(np.min(flex)), tuple(res.events), float(dt_s), float(res.wall_time_s),
-                      float(res.max_closure_residual), status, message)
+                      float(res.max_closure_residual), status, message,
+                      ligament_forces_N=ligs, tibial_angular_acceleration_balance_rad_s2=bal,
+                      hinge_equivalent_acceleration_rad_s2=hinge, patellar_moment_arm_m=arm,
+                      peak_time_s=float(t[k_peak]), first_ligament_engagement_s=t_eng, first_engaged_ligament=first,
+                      quadriceps_phase_peak_tibial_angular_acceleration_rad_s2=float(np.max(np.abs(acc[phase]))),
+                      quadriceps_phase_peak_hinge_equivalent_rad_s2=float(np.max(hinge[phase])),
+                      filtered_peak_tibial_angular_acceleration_rad_s2=_lowpass_peak(t, acc, ACCELERATION_FILTER_CUTOFF_HZ),
+                      patellofemoral_above_tibiofemoral_share=float(np.mean(N_pf > N_tf)))
 
 
 def plot_kick(r: KickResult, path: str) -> str:

@@ -384,12 +384,15 @@ class _Partition:
         return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 
     def complete(self, q_base: FloatArray, dI: FloatArray, vI: FloatArray, released: frozenset[str],
-                 tol: float = 1e-12) -> tuple[FloatArray, FloatArray]:
+                 tol: float = 1e-12, J_base: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         """Move the independent coordinates by dI from q_base, solve the closure for the
-        dependent ones, and the dependent velocities from vI."""
+        dependent ones, and the dependent velocities from vI. ``J_base`` (Phi_q at q_base, if
+        known) predicts the dependent displacement to first order, which saves a Newton step."""
         m = self.model
         step = np.zeros(m.nv)
         step[self.I] = dI
+        if J_base is not None and self.D.size and J_base.shape[0]:
+            step[self.D] = np.linalg.lstsq(J_base[:, self.D], -(J_base[:, self.I] @ dI), rcond=None)[0]
         q = m.integrate(q_base, step)
         for _ in range(30):
             Phi, J, _ = constraints_with_modes(m, q, None, released)
@@ -412,16 +415,20 @@ def _step_mde(dyn: _Dynamics, part: _Partition, q: FloatArray, v: FloatArray, t:
               a1: FloatArray) -> tuple[FloatArray, FloatArray]:
     I = part.I
     rel = dyn.released
+    Jq = dyn.jacobian(q)
+
+    def complete(dI: FloatArray, vI: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return part.complete(q, dI, vI, rel, J_base=Jq)
     if not rk4:
-        return part.complete(q, dt * v[I], v[I] + dt * a1[I], rel)
-    q2, v2 = part.complete(q, 0.5 * dt * v[I], v[I] + 0.5 * dt * a1[I], rel)
+        return complete(dt * v[I], v[I] + dt * a1[I])
+    q2, v2 = complete(0.5 * dt * v[I], v[I] + 0.5 * dt * a1[I])
     a2, _ = dyn.accel(q2, v2, t + 0.5 * dt, baumgarte=False)
-    q3, v3 = part.complete(q, 0.5 * dt * v2[I], v[I] + 0.5 * dt * a2[I], rel)
+    q3, v3 = complete(0.5 * dt * v2[I], v[I] + 0.5 * dt * a2[I])
     a3, _ = dyn.accel(q3, v3, t + 0.5 * dt, baumgarte=False)
-    q4, v4 = part.complete(q, dt * v3[I], v[I] + dt * a3[I], rel)
+    q4, v4 = complete(dt * v3[I], v[I] + dt * a3[I])
     a4, _ = dyn.accel(q4, v4, t + dt, baumgarte=False)
-    return part.complete(q, dt / 6.0 * (v[I] + 2 * v2[I] + 2 * v3[I] + v4[I]),
-                         v[I] + dt / 6.0 * (a1[I] + 2 * a2[I] + 2 * a3[I] + a4[I]), rel)
+    return complete(dt / 6.0 * (v[I] + 2 * v2[I] + 2 * v3[I] + v4[I]),
+                    v[I] + dt / 6.0 * (a1[I] + 2 * a2[I] + 2 * a3[I] + a4[I]))
 
 
 def _step_newmark(dyn: _Dynamics, q: FloatArray, v: FloatArray, a: FloatArray, lam: FloatArray, t: float,
