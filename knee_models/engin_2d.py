@@ -478,12 +478,27 @@ def _open_intervals(events: Sequence[lk.ContactEvent]) -> tuple[OpenInterval, ..
     return tuple(out)
 
 
+#: Numerical damping of our Newmark runs: gamma = 1/2 + a, beta = (1 + a)^2 / 4. Seed 001 names
+#: "Newmark" without its parameters. The undamped average-acceleration rule (a = 0) leaves the
+#: index-3 multipliers with an undamped period-2 oscillation (Cardona & Geradin 1989): after the
+#: re-contact of the 100 N / 0.15 s pulse the contact force alternates by +-90 N about the RK4
+#: value (peak 1771 N against 1684 N). With a = 0.01 the alternation falls below +-3 N and the peak
+#: is 1688 N (+0.2 %); positions are unchanged to 1e-4 deg. The price is first-order accuracy: at
+#: dt = 1e-3 s the Table 3.1 peak moves from -3.4 % to -3.7 % (a = 0.02: -4.1 %).
+NEWMARK_DAMPING = 0.01
+
+
 def simulation_options(method: str = "mde", integrator: str = "rk4", *, restitution: float = 0.0,
-                       newton_tol: float = 1e-4) -> lk.SimulationOptions:
+                       newton_tol: float = 1e-4, newmark_damping: float = NEWMARK_DAMPING) -> lk.SimulationOptions:
     """Options of every run here: the contact unilateral; mde on (theta, x_c) as in seed 000;
-    newmark with seed 001's 0.01 % increment tolerance."""
+    newmark with seed 001's 0.01 % increment tolerance and the numerical damping
+    :data:`NEWMARK_DAMPING` (``newmark_damping=0`` gives the average-acceleration rule)."""
+    a = float(newmark_damping)
+    if not (math.isfinite(a) and 0.0 <= a <= 0.3):
+        raise lk.ModelError(f"newmark damping must lie in [0, 0.3], got {newmark_damping!r}")
     return lk.SimulationOptions(method=method, integrator=integrator, unilateral=(PAIR,),
                                 restitution=restitution, newton_tol=newton_tol,
+                                newmark_gamma=0.5 + a, newmark_beta=0.25 * (1.0 + a) ** 2,
                                 independent=MDE_INDEPENDENT if method == "mde" else None)
 
 

@@ -175,6 +175,7 @@ class _Dynamics:
         self.last: _Evaluation | None = None
         self._contact_memo: list[tuple[FloatArray, FloatArray, frozenset[str], dict[str, float]]] = []
         self._potential = 0.0
+        self.multiplier_tolerance = 0.0      # [N] accuracy of the last Newton multipliers (newmark)
 
     def forces(self, q: FloatArray, v: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
         """M (nv, nv) and F = Q_elements - b (nv,)."""
@@ -468,6 +469,7 @@ def _step_newmark(dyn: _Dynamics, q: FloatArray, v: FloatArray, a: FloatArray, l
         residuals_small = (float(np.max(np.abs(R1))) <= 1e-7 * f_scale
                            and (not Phi.size or float(np.max(np.abs(Phi))) <= 1e-10 * m.length_scale))
         if increments_small or residuals_small:
+            dyn.multiplier_tolerance = tol * l_scale
             q1 = m.integrate(q, dt * v + dt * dt * ((0.5 - beta) * a + beta * a_new))
             v1 = v + dt * ((1.0 - gam) * a + gam * a_new)
             return q1, v1, a_new, lam_new, it
@@ -613,6 +615,9 @@ def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatAr
     candidates = []
     last = {e.pair: e for e in events}
     force_tol = 1e-9 * max(1.0, max((abs(x) for x in list(f0.values()) + list(f1.values())), default=1.0))
+    # Newmark's multipliers are only as good as its Newton tolerance: a normal force inside that
+    # band is not a sign to act on (it made a resting contact chatter open/closed)
+    force_tol = max(force_tol, dyn.multiplier_tolerance)
     gap_tol = 1e-12 * model.length_scale
     for n in opts.unilateral:
         if n not in dyn.released and f1[n] < -force_tol:

@@ -236,3 +236,28 @@ def test_write_figures_and_demo(tmp_path):
     d = E.demo_pulse(str(tmp_path / "demo"))
     json.dumps(d)
     assert d["status"] == "converged" and d["peak_contact_force_N"] > 0
+
+
+def test_newmark_damping_removes_the_period_2_multiplier_oscillation():
+    # The average-acceleration rule leaves the index-3 contact multiplier alternating after the
+    # re-contact of the 0.15 s pulse; NEWMARK_DAMPING (gamma = 1/2 + a) removes it and brings the
+    # peak contact force back to the RK4 value.
+    wave = E.pulse_waveform("rectangular", 100.0, 0.15)
+    knee = E.build_knee(extra_elements=(lk.TimeForce("pulse", "tibia_com", wave, (1.0, 0.0, 0.0), frame="body"),))
+    dt = 2e-4
+
+    def run(opts):
+        res = lk.simulate(knee.model, knee.q0, None, 0.15, dt, opts)
+        assert res.converged, res.message
+        N = res.contact_forces[E.PAIR]
+        near_peak = (res.t > 0.135) & (res.t < 0.15)
+        return float(N.max()), float(np.abs(np.diff(N[near_peak], 2)).max())
+
+    ref, _ = run(E.simulation_options("ede", "rk4"))
+    plain, wiggle_plain = run(E.simulation_options("newmark", newmark_damping=0.0))
+    damped, wiggle_damped = run(E.simulation_options("newmark"))
+    assert abs(plain / ref - 1.0) > 0.04                      # the oscillation inflates the peak
+    assert abs(damped / ref - 1.0) < 0.015
+    assert wiggle_damped < 0.25 * wiggle_plain
+    with pytest.raises(lk.ModelError):
+        E.simulation_options("newmark", newmark_damping=-0.1)
