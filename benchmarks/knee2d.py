@@ -13,10 +13,30 @@ from knee_models import engin_2d as E
 TARGET_S = 0.3
 
 
+def target_runs(dt: float) -> list[tuple[str, str, float, float]]:
+    """The issue-7 target case: 100 N rectangular pulse of 0.15 s, run 0.15 s (the joint opens
+    and closes again once), every method; (method, integrator, wall time [s], peak contact [N])."""
+    out = []
+    for method, integ in (("newmark", "-"), ("ede", "euler"), ("ede", "rk4"), ("mde", "euler"), ("mde", "rk4")):
+        r = E.pulse_response(amplitude_N=100.0, duration_s=0.15, method=method,
+                             integrator="rk4" if integ == "-" else integ, dt_s=dt)
+        out.append((method, integ, r.wall_time_s, r.peak_contact_force_N))
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--dt", type=float, default=1e-4)
     args = ap.parse_args()
+    rows = target_runs(args.dt)
+    fastest = min(r[2] for r in rows)
+    print(f"Target case: 100 N / 0.15 s rectangular pulse, run 0.15 s, dt = {args.dt:g} s "
+          f"({int(round(0.15 / args.dt))} steps); target {TARGET_S} s per run")
+    print(f"{'method':8s} {'integ':6s} {'wall [s]':>8s} {'/fastest':>8s} {'/target':>8s} {'N max [N]':>10s}")
+    for method, integ, wall, peak in rows:
+        print(f"{method:8s} {integ:6s} {wall:8.2f} {wall / fastest:8.2f} {wall / TARGET_S:8.2f} {peak:10.1f}"
+              f"  {'met' if wall < TARGET_S else 'MISSED'}")
+    print()
     mc = E.method_comparison(dt_s=args.dt)
     print(f"Table 3.1, {mc.shape} {mc.amplitude_N:g} N / {mc.duration_s:g} s, run {mc.t_end_s:g} s, dt = {mc.dt_s:g} s")
     print(f"{'method':8s} {'integ':6s} {'N max [N]':>10s} {'ACL max [N]':>11s} {'ext [deg]':>9s} {'dN %':>8s} "

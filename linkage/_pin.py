@@ -93,6 +93,7 @@ class PinTree:
 
     def finalize(self) -> None:
         self.data = self.model.createData()
+        self._frame_plans: dict[tuple[int, ...], tuple[list[tuple[int, int]], FloatArray, FloatArray]] = {}
         self._nqp = int(self.model.nq)
         self._nvp = int(self.model.nv)
 
@@ -153,18 +154,36 @@ class PinTree:
         return np.concatenate([out, q[nq:]]) if self.n_extra else out
 
     # ------------------------------------------------------------------ kinematics
+    def _moving_frames(self, frames: Sequence[int]) -> tuple[list[tuple[int, int]], FloatArray, FloatArray]:
+        """Split ``frames`` into those on moving joints [(position, frame)] and the constant world
+        poses of those on the universe (positions (n, 3), rotations (n, 3, 3); zero Jacobian)."""
+        key = tuple(int(f) for f in frames)
+        plan = self._frame_plans.get(key)
+        if plan is None:
+            moving = [(k, f) for k, f in enumerate(key) if int(self.model.frames[f].parentJoint) != 0]
+            p0 = np.zeros((len(key), 3))
+            R0 = np.zeros((len(key), 3, 3))
+            for k, f in enumerate(key):
+                if int(self.model.frames[f].parentJoint) == 0:
+                    X = self.model.frames[f].placement
+                    p0[k] = X.translation
+                    R0[k] = X.rotation
+            plan = (moving, p0, R0)
+            self._frame_plans[key] = plan
+        return plan
+
     def frame_poses(self, q: FloatArray, frames: Sequence[int]) -> tuple[FloatArray, FloatArray]:
         """World positions (n, 3) [m] and rotations (n, 3, 3) of ``frames``."""
         m, d = self.model, self.data
         assert d is not None, "PinTree.finalize() must be called first"
-        pin.framesForwardKinematics(m, d, q[:self._nqp])
-        n = len(frames)
-        p = np.empty((n, 3))
-        R = np.empty((n, 3, 3))
-        for k, f in enumerate(frames):
-            M = d.oMf[f]
-            p[k] = M.translation
-            R[k] = M.rotation
+        moving, p0, R0 = self._moving_frames(frames)
+        p, R = p0.copy(), R0.copy()
+        if moving:
+            pin.framesForwardKinematics(m, d, q[:self._nqp])
+            for k, f in moving:
+                M = d.oMf[f]
+                p[k] = M.translation
+                R[k] = M.rotation
         return p, R
 
     def frame_jacobians(self, q: FloatArray, frames: Sequence[int]) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -172,18 +191,18 @@ class PinTree:
         rows 0-2 the velocity of the frame origin, rows 3-5 the angular velocity (world axes)."""
         m, d = self.model, self.data
         assert d is not None, "PinTree.finalize() must be called first"
-        pin.computeJointJacobians(m, d, q[:self._nqp])
-        pin.updateFramePlacements(m, d)
-        n = len(frames)
-        p = np.empty((n, 3))
-        R = np.empty((n, 3, 3))
-        J = np.zeros((n, 6, self.nv))
-        lwa = pin.LOCAL_WORLD_ALIGNED
-        for k, f in enumerate(frames):
-            M = d.oMf[f]
-            p[k] = M.translation
-            R[k] = M.rotation
-            J[k, :, :m.nv] = np.asarray(pin.getFrameJacobian(m, d, f, lwa)).reshape(6, m.nv)  # (6,) if nv = 1
+        moving, p0, R0 = self._moving_frames(frames)
+        p, R = p0.copy(), R0.copy()
+        J = np.zeros((len(p0), 6, self.nv))
+        if moving:
+            pin.computeJointJacobians(m, d, q[:self._nqp])
+            pin.updateFramePlacements(m, d)
+            lwa = pin.LOCAL_WORLD_ALIGNED
+            for k, f in moving:
+                M = d.oMf[f]
+                p[k] = M.translation
+                R[k] = M.rotation
+                J[k, :, :m.nv] = np.asarray(pin.getFrameJacobian(m, d, f, lwa)).reshape(6, m.nv)  # (6,) if nv = 1
         return p, R, J
 
     def frame_motion(self, q: FloatArray, v: FloatArray, frames: Sequence[int]
@@ -191,21 +210,23 @@ class PinTree:
         """For joint accelerations a = 0: origin velocities (n, 3), angular velocities (n, 3),
         classical origin accelerations (n, 3) and angular accelerations (n, 3), world axes."""
         m, d = self.model, self.data
-        pin.forwardKinematics(m, d, q[:self._nqp], v[:self._nvp], np.zeros(m.nv))
-        pin.updateFramePlacements(m, d)
-        n = len(frames)
-        lin = np.empty((n, 3))
-        ang = np.empty((n, 3))
-        acc = np.empty((n, 3))
-        alpha = np.empty((n, 3))
-        lwa = pin.LOCAL_WORLD_ALIGNED
-        for k, f in enumerate(frames):
-            V = pin.getFrameVelocity(m, d, f, lwa)
-            A = pin.getFrameClassicalAcceleration(m, d, f, lwa)
-            lin[k] = V.linear
-            ang[k] = V.angular
-            acc[k] = A.linear
-            alpha[k] = A.angular
+        moving, p0, _ = self._moving_frames(frames)
+        n = len(p0)
+        lin = np.zeros((n, 3))
+        ang = np.zeros((n, 3))
+        acc = np.zeros((n, 3))
+        alpha = np.zeros((n, 3))
+        if moving:
+            pin.forwardKinematics(m, d, q[:self._nqp], v[:self._nvp], np.zeros(m.nv))
+            pin.updateFramePlacements(m, d)
+            lwa = pin.LOCAL_WORLD_ALIGNED
+            for k, f in moving:
+                V = pin.getFrameVelocity(m, d, f, lwa)
+                A = pin.getFrameClassicalAcceleration(m, d, f, lwa)
+                lin[k] = V.linear
+                ang[k] = V.angular
+                acc[k] = A.linear
+                alpha[k] = A.angular
         return lin, ang, acc, alpha
 
     # ------------------------------------------------------------------ dynamics
