@@ -68,8 +68,12 @@ TIBIA_COEFFS: tuple[float, ...] = (0.14765, -0.03156, 0.74282)
 #: Tibial contact abscissa at full extension [m] (knee_parameters.md section 1.3: puts the tibial
 #: mass centre at (-29.9, -177.3) mm, the offset that reproduces Schutte's Table 5).
 U_C_FULL_EXTENSION_M = 0.0079
-#: Sensible domain of the femoral polynomial [m] (section 1.1: |f'| about 1.9 at the ends).
+#: Sensible domain of the femoral polynomial [m] (section 1.1: |f'| about 1.9 at the ends). The
+#: contact's femoral abscissa must stay inside: a run whose contact leaves it stops (STOPPED).
 FEMUR_DOMAIN_M = (-0.06, 0.04)
+#: Domain of the tibial plateau polynomial [m]: +-40 mm about the tibial axis (ASSUMED, a generous
+#: antero-posterior plateau extent; the seeds print none).
+TIBIA_DOMAIN_M = (-0.04, 0.04)
 
 PAIR = "TF_contact"
 JOINT = "TF"
@@ -260,8 +264,8 @@ def _knee_linkage(setup: LigamentSetup, slack: Mapping[str, float], *, mass_kg: 
     b.add_body("tibia", mass=mass_kg, com=(0.0, 0.0, 0.0), inertia=[inertia_kg_m2, inertia_kg_m2, inertia_kg_m2])
     b.add_joint(JOINT, "planar", "femur", "tibia", frame1=lk.Pose.identity(), frame2=lk.Pose.identity())
     flip = lk.Pose(np.diag([1.0, -1.0, -1.0]), np.zeros(3))       # femoral profile frame: y distal
-    b.add_higher_pair(PAIR, "femur", PolynomialCurve(FEMUR_COEFFS, outward=1), "tibia",
-                      PolynomialCurve(TIBIA_COEFFS, outward=1), frame1=flip,
+    b.add_higher_pair(PAIR, "femur", PolynomialCurve(FEMUR_COEFFS, outward=1, domain=FEMUR_DOMAIN_M), "tibia",
+                      PolynomialCurve(TIBIA_COEFFS, outward=1, domain=TIBIA_DOMAIN_M), frame1=flip,
                       params1=(-0.022,), params2=(U_C_FULL_EXTENSION_M,))
     b.add_point("tibia_com", "tibia", (0.0, 0.0, 0.0))
     b.add_point("impact_point", "tibia", (0.0, -impact_offset_m, 0.0))
@@ -715,14 +719,23 @@ TUMER_1993_CALIBRATION = CalibrationRecord(
     shifts_m={"ACL_femur": 0.008, "ACL_tibia": 0.008, "PCL_femur": 0.008, "PCL_tibia": -0.008},
     objective_before_m=0.011041501998953925, objective_after_m=0.003339605052776343)
 
+#: Start tibial contact abscissa of :data:`ENGIN_TUMER_1993` at 55 deg [m]: the ligament-balanced
+#: contact, i.e. the least ligament strain energy at fixed flexion (:func:`passive_tibial_contact_u`),
+#: which is the static equilibrium of the unloaded tibia in its free contact coordinate. There the
+#: ACL and PCL are just taut (+0.5 %, +0.3 %) and the collaterals slack. The plateau bottom
+#: (+21.2 mm, the 1983 set's start) would put the PCL at +49 % strain. Frozen here; the test suite
+#: recomputes it.
+TUMER_1993_START_U_M = -0.0039563
+
 ENGIN_TUMER_1993 = LigamentSetup(
     name="engin_tumer_1993",
     law="wismans",
     ligaments=_shifted(SCHUTTE_2D_LIGAMENTS, TUMER_1993_CALIBRATION.shifts_m),
     description=("After Engin & Tumer 1993 (seed 000 section 3.3, eq 3.39): Wismans parabolic-linear law, "
                  "eps_b = 0.03, slack lengths from Schutte's full-extension strains (section 1.4), cruciate "
-                 "points calibrated by calibrate_cruciates() (our procedure, not the 1993 numbers)."),
-    start_tibial_contact_u_m=U_C_PLATEAU_BOTTOM_M,
+                 "points calibrated by calibrate_cruciates() (our procedure, not the 1993 numbers); starts "
+                 "at 55 deg in the ligament-balanced contact position (TUMER_1993_START_U_M)."),
+    start_tibial_contact_u_m=TUMER_1993_START_U_M,
     calibration=TUMER_1993_CALIBRATION,
 )
 
@@ -861,7 +874,19 @@ def passive_tibial_contact_u(flexion_deg: float, setup: LigamentSetup | None = N
     zero = us[es <= 1e-12]
     if zero.size > 1:
         return float(0.5 * (zero.min() + zero.max()))
-    return float(us[int(np.argmin(es))])
+    # refine the grid minimum (the energy is smooth and convex near it)
+    from scipy.optimize import minimize_scalar
+    k = int(np.argmin(es))
+    h = float(us[1] - us[0])
+    lo, hi = float(us[max(k - 1, 0)]), float(us[min(k + 1, n - 1)])
+
+    def energy(u: float) -> float:
+        try:
+            return _ligament_energy(setup, slack, flexion_deg, float(u))
+        except lk.ModelError:
+            return math.inf
+    res = minimize_scalar(energy, bounds=(lo, hi), method="bounded", options={"xatol": 1e-3 * h})
+    return float(res.x) if res.success and res.fun <= es[k] else float(us[k])
 
 
 def impact_ratio(flexion_deg: float, beta_deg: float = 0.0, *, setup: LigamentSetup | None = None,

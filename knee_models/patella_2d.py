@@ -245,8 +245,8 @@ def _assemble(slack: Mapping[str, float], geo: PatellaGeometry, params: tuple[fl
     b.add_joint(TF_JOINT, "planar", "femur", "tibia", frame1=lk.Pose.identity(), frame2=lk.Pose.identity())
     b.add_joint(PF_JOINT, "planar", "femur", "patella", frame1=lk.Pose.identity(), frame2=lk.Pose.identity())
     flip = lk.Pose(np.diag([1.0, -1.0, -1.0]), np.zeros(3))
-    b.add_higher_pair(TF_PAIR, "femur", PolynomialCurve(E.FEMUR_COEFFS, outward=1), "tibia",
-                      PolynomialCurve(E.TIBIA_COEFFS, outward=1), frame1=flip,
+    b.add_higher_pair(TF_PAIR, "femur", PolynomialCurve(E.FEMUR_COEFFS, outward=1, domain=E.FEMUR_DOMAIN_M), "tibia",
+                      PolynomialCurve(E.TIBIA_COEFFS, outward=1, domain=E.TIBIA_DOMAIN_M), frame1=flip,
                       params1=(x_c,), params2=(u_c,))
     b.add_higher_pair(PF_PAIR, "femur", PolynomialCurve(groove_coefficients(geo), outward=1), "patella",
                       PolynomialCurve((0.0, 0.0, -1.0 / (2.0 * geo.patella_radius_m)), outward=1),

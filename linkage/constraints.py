@@ -23,6 +23,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from .exceptions import SurfaceDomainError
 from .compiled import JointRecord, Model
 from .joints import joint_variables
 from .model import JointType
@@ -508,8 +509,11 @@ def _planar_pairs(model: Model, q: FloatArray, v: FloatArray | None, need_J: boo
         X1, Y1 = tuple(Rl[i1][0]), tuple(Rl[i1][1])
         X2, Y2 = tuple(Rl[i2][0]), tuple(Rl[i2][1])
         s1, s2 = float(q[rec.iq]), float(q[rec.iq + 1])
-        f, f1, f2, f3 = hp.surface1.derivatives(s1)
-        g, g1, g2, g3 = hp.surface2.derivatives(s2)
+        try:
+            f, f1, f2, f3 = hp.surface1.derivatives(s1)
+            g, g1, g2, g3 = hp.surface2.derivatives(s2)
+        except SurfaceDomainError as exc:
+            raise SurfaceDomainError(f"higher pair {rec.name!r} ({hp.body1} / {hp.body2}): {exc}") from None
         rho1, rho2 = _lin((s1, X1), (f, Y1)), _lin((s2, X2), (g, Y2))
         t1, t2 = _lin((1.0, X1), (f1, Y1)), _lin((1.0, X2), (g1, Y2))
         nu = _lin((-f1, X1), (1.0, Y1))

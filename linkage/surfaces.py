@@ -128,10 +128,13 @@ class SphereSurface:
 @dataclass(frozen=True, slots=True)
 class PolynomialCurve:
     """Planar curve y = sum_i c_i x^i [m] in the x-y plane of the surface frame (the plane of
-    motion); ``coefficients[i]`` is c_i. Seed 000's 2D femur (quartic) and tibia (quadratic)."""
+    motion); ``coefficients[i]`` is c_i. Seed 000's 2D femur (quartic) and tibia (quadratic).
+    ``domain`` (x_min, x_max) [m], optional: the abscissae where the polynomial describes the real
+    profile; evaluating outside raises :class:`SurfaceDomainError` (a simulation then stops)."""
 
     coefficients: tuple[float, ...]
     outward: int = 1
+    domain: tuple[float, float] | None = None
     n_params: int = field(default=1, init=False)
 
     def __post_init__(self) -> None:
@@ -139,6 +142,10 @@ class PolynomialCurve:
             raise ModelError("curve outward must be +1 or -1")
         if not all(np.isfinite(c) for c in self.coefficients):
             raise ModelError("curve coefficients must be finite")
+        if self.domain is not None:
+            lo, hi = (float(x) for x in self.domain)
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ModelError(f"curve domain must be finite with x_min < x_max, got {self.domain!r}")
 
     def _values(self, x: float) -> tuple[float, float, float]:
         """The curve and its first two derivatives at x (the hot path of every contact row)."""
@@ -147,6 +154,9 @@ class PolynomialCurve:
 
     def derivatives(self, x: float) -> tuple[float, float, float, float]:
         """The curve and its first three derivatives at x, by Horner's scheme."""
+        if self.domain is not None and not (self.domain[0] <= x <= self.domain[1]):
+            raise SurfaceDomainError(f"curve abscissa {x:.6g} m is outside the curve's domain "
+                                     f"[{self.domain[0]:.6g}, {self.domain[1]:.6g}] m")
         f = d1 = d2 = d3 = 0.0
         for c in reversed(self.coefficients):
             d3 = d3 * x + 3.0 * d2

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from ..compiled import Model
 from ..constraints import constraints_with_modes, contact_gaps, joint_values
-from ..exceptions import ModelError, SingularConfigurationError
+from ..exceptions import ModelError, SingularConfigurationError, SurfaceDomainError
 from ..loads import evaluate_loads
 from ..results import SolverStatus, freeze_arrays
 from ._common import column_scale
@@ -256,11 +256,16 @@ def solve_constrained(M: FloatArray, F: FloatArray, J: FloatArray, rhs: FloatArr
         Mr = Nn.T @ M @ Nn
         try:
             np.linalg.cholesky(Mr)
+            x = x_p + Nn @ np.linalg.solve(Mr, Nn.T @ (F - M @ x_p))
         except np.linalg.LinAlgError:
+            if not (np.all(np.isfinite(Mr)) and np.all(np.isfinite(F)) and np.all(np.isfinite(x_p))):
+                raise SingularConfigurationError(
+                    "non-finite mass matrix, forces or constraint terms (the state left the model's "
+                    "domain)") from None
             raise SingularConfigurationError(
                 "the mass matrix is singular on the admissible motions: a free motion carries no "
-                "mass (give the moving links masses, or hold that freedom)") from None
-        x = x_p + Nn @ np.linalg.solve(Mr, Nn.T @ (F - M @ x_p))
+                "mass (give the moving links masses, or hold that freedom; with a contact open, its "
+                "closest-point conditions no longer fix the contact parameters)") from None
     else:
         x = x_p
     if not mc:
@@ -345,7 +350,7 @@ class _Partition:
         self.repartitions = 0
         self.col_s = column_scale(model)
 
-    def choose(self, J: FloatArray) -> None:
+    def choose(self, J: FloatArray, initial: bool = False) -> None:
         """Dependent coordinates: the largest pivots of a column-pivoted QR of the unit-free
         Jacobian, among all coordinates (or, with user-named independent coordinates, among the
         others: extra freedoms, e.g. after a contact opens, become independent too)."""
@@ -363,8 +368,12 @@ class _Partition:
             full_rank = int(np.linalg.matrix_rank(J * col_s[None, :], tol=1e-10 * max(1.0, float(np.abs(J).max()))))
             if self.fixed and r < full_rank:
                 named = sorted(self.all_names[i] for i in self.user)
-                raise ModelError(f"mde: the named independent coordinates {named} leave the closure "
-                                 "equations singular; name others")
+                if initial:
+                    raise ModelError(f"mde: the named independent coordinates {named} leave the closure "
+                                     "equations singular; name others")
+                raise SingularConfigurationError(
+                    f"mde: the named independent coordinates {named} became singular for the closure "
+                    "equations during the run (e.g. after a contact opened); name others or let mde choose")
             self.D = np.sort(candidates[piv[:r]])
         self.I = np.array([i for i in range(nv) if i not in set(self.D.tolist())], dtype=int)
         self.repartitions += 1
@@ -404,7 +413,11 @@ class _Partition:
             corr[self.D] = dD
             q = m.integrate(q, corr)
         else:
-            _, J, _ = constraints_with_modes(m, q, None, released)
+            Phi, J, _ = constraints_with_modes(m, q, None, released)
+            if Phi.size and not float(np.max(np.abs(Phi))) <= 1e-8 * m.length_scale:
+                raise SingularConfigurationError(
+                    f"mde: the closure for the dependent coordinates did not converge in 30 Newton "
+                    f"steps (max |Phi| = {float(np.max(np.abs(Phi))):.3g}); the partition or the step is unsuitable here")
         v = np.zeros(m.nv)
         v[self.I] = vI
         if self.D.size:
@@ -493,7 +506,8 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     Returns
     -------
     SimulationResult
-        status CONVERGED, or DIVERGED / SINGULAR_JACOBIAN with the history up to the failure.
+        status CONVERGED; SINGULAR_JACOBIAN (a singular or non-converging step), STOPPED (a contact
+        left the domain of its surface) or MAX_ITER, each with the history up to the failure.
     """
     opts = options or SimulationOptions()
     if opts.method not in METHODS:
@@ -515,7 +529,7 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     part = None
     if opts.method == "mde":
         part = _Partition(model, opts.independent)
-        part.choose(constraints_with_modes(model, q, None)[1])
+        part.choose(constraints_with_modes(model, q, None)[1], initial=True)
     first_loads = evaluate_loads(model, q, v, wrenches=False)
     conservative = first_loads.conservative and not first_loads.dissipative
     T_hist, t_hist, q_hist, v_hist, V_hist, res_hist, its = [], [], [], [], [], [], []
@@ -571,6 +585,8 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
                     progress(min(int(round(t / dt)), n_steps), n_steps)
     except SingularConfigurationError as exc:
         status, msg = SolverStatus.SINGULAR_JACOBIAN, str(exc)
+    except SurfaceDomainError as exc:
+        status, msg = SolverStatus.STOPPED, f"stopped at t = {t:.6g} s: a contact left its surface: {exc}"
     T_arr, V_arr = np.array(T_hist), np.array(V_hist)
     n_done = len(its) if its else len(t_hist) - 1
     return SimulationResult(

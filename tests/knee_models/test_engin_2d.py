@@ -6,6 +6,7 @@ import argparse
 import io
 import json
 import contextlib
+import dataclasses
 
 import numpy as np
 import pytest
@@ -261,3 +262,33 @@ def test_newmark_damping_removes_the_period_2_multiplier_oscillation():
     assert wiggle_damped < 0.25 * wiggle_plain
     with pytest.raises(lk.ModelError):
         E.simulation_options("newmark", newmark_damping=-0.1)
+
+
+def test_tumer_1993_starts_in_its_ligament_balanced_contact_position():
+    # the frozen start abscissa is the recomputed least-energy contact at 55 deg ...
+    S = E.ENGIN_TUMER_1993
+    assert E.passive_tibial_contact_u(55.0, S) == pytest.approx(E.TUMER_1993_START_U_M, abs=2e-7)
+    L0 = E.slack_lengths(S)
+    L = E.ligament_lengths_at(S, 55.0, S.start_tibial_contact_u_m)
+    strain = {k: L[k] / L0[k] - 1.0 for k in L}
+    assert 0.0 < strain["ACL"] < 0.01 and 0.0 < strain["PCL"] < 0.01          # cruciates just taut
+    assert strain["MCL"] < 0 and strain["LCL"] < 0                              # collaterals slack
+    # ... where the unloaded tibia is balanced in its contact coordinate: left alone for 20 ms it
+    # only creeps (the cruciates' small net flexion moment), while from the plateau bottom (PCL at
+    # +49 %) it is thrown by degrees
+    r = E.pulse_response(S, amplitude_N=1e-9, duration_s=0.02, method="mde", dt_s=DT)
+    assert r.converged, r.message
+    assert np.ptp(r.flexion_deg) < 0.01 and np.ptp(r.tibial_contact_u_m) < 1e-5
+    bottom = dataclasses.replace(S, start_tibial_contact_u_m=E.U_C_PLATEAU_BOTTOM_M)
+    rb = E.pulse_response(bottom, amplitude_N=1e-9, duration_s=0.02, method="mde", dt_s=DT)
+    assert np.ptp(rb.flexion_deg) > 1.0
+
+
+def test_tumer_1993_pcl_shortens_and_acl_lengthens_on_extension():
+    # seed 001's length changes, which the 1983 set misses for the PCL (see the issue note)
+    r = E.pulse_response(E.ENGIN_TUMER_1993, amplitude_N=60.0, duration_s=0.10, t_end_s=0.2, method="mde", dt_s=DT)
+    assert r.converged, r.message
+    k = int(np.argmin(r.flexion_deg))
+    assert r.flexion_deg[0] - r.flexion_deg[k] > 20.0                            # it extended
+    change = {n: r.ligament_length_m[n][k] / r.ligament_length_m[n][0] - 1.0 for n in E.LIGAMENT_NAMES}
+    assert change["PCL"] < 0 < change["ACL"] and change["MCL"] > 0 and change["LCL"] > 0

@@ -152,3 +152,33 @@ def test_bad_higher_pairs():
         b.add_higher_pair("h", "zz", SphereSurface(0.1), "g", PlaneSurface())
     with pytest.raises(lk.ModelError, match="radius must be positive"):
         SphereSurface(-0.1)
+
+
+def test_a_curve_domain_stops_a_simulation_that_leaves_it():
+    with pytest.raises(lk.ModelError):
+        PolynomialCurve((0.0, 1.0), domain=(0.1, -0.1))
+    curve = PolynomialCurve((0.05, 0.1, -2.0, 0.0, -30.0), domain=(-0.03, 0.03))
+    with pytest.raises(lk.SurfaceDomainError):
+        curve.derivatives(0.031)
+    assert curve.derivatives(0.02) == PolynomialCurve((0.05, 0.1, -2.0, 0.0, -30.0)).derivatives(0.02)
+    # the cam-follower with its cam profile limited to +-30 mm, spun at 20 rad/s: the contact
+    # walks off the profile, and the run stops there with its history
+    b = lk.LinkageBuilder("cam_limited")
+    b.add_body("g", ground=True)
+    b.add_body("cam", mass=0.5, inertia=[1e-3, 1e-3, 2e-3])
+    b.add_body("follower", mass=0.3, com=(0.2, 0.05, 0.0), inertia=[1e-3, 1e-3, 1e-3])
+    b.add_joint("Rc", "revolute", "g", "cam", origin=(0, 0, 0), axis=(0, 0, 1), input=True)
+    b.add_joint("Rf", "revolute", "g", "follower", origin=(0.2, 0.1, 0), axis=(0, 0, 1))
+    b.add_higher_pair("profile", "cam", curve, "follower", PolynomialCurve((0.0, 0.0, 3.0), outward=-1),
+                      frame2=lk.Pose(lk.spatial.rot_z(np.pi), np.array([0.0, 0.05, 0.0])))
+    model = b.build().compile()
+    q0 = lk.close_loops(model).raise_if_failed().q
+    J = lk.constraint_jacobian(model, q0)
+    null = np.linalg.svd(J)[2][-1]
+    v0 = 20.0 * null / null[0]                                   # cam at 20 rad/s
+    res = lk.simulate(model, q0, v0, 0.5, 1e-3, lk.SimulationOptions(method="ede", integrator="rk4"))
+    assert res.status is lk.SolverStatus.STOPPED
+    assert "'profile'" in res.message and "domain" in res.message
+    assert 0.0 < res.t[-1] < 0.5 and np.all(np.isfinite(res.q))
+    s_cam = res.q[:, model.pair_records[0].iq]
+    assert np.all(np.abs(s_cam) <= 0.03)                         # every recorded state is on the profile
