@@ -14,6 +14,16 @@ from . import imp_knee
 _clean = clean
 
 
+#: Stiffnesses of the tension-only flexible sweep [lbf/in] (continuation, ascending).
+FLEXIBLE_SWEEP_LBF_PER_IN = (1e4, 1e5, 1e6, 1e7, 1e8)
+
+
+def _flexible_row(x: "imp_knee.FlexibleAnalysis") -> dict[str, object]:
+    return {"stiffness_lbf_per_in": x.stiffness_lbf_per_in, "status": x.status, "iterations": x.iterations,
+            "ligament_force": dict(x.ligament_force), "contact_force": dict(x.contact_force),
+            "slack": list(x.slack), "tibia_rotation_deg": x.tibia_rotation_deg}
+
+
 def _emit(doc: dict[str, Any]) -> None:
     emit(doc)
 
@@ -69,10 +79,13 @@ def document(model: str) -> dict[str, Any]:
                     contact_force=dict(fa.contact_force), joint_reactions={}, status=fa.status,
                     iterations=fa.iterations, stability=fa.stability,
                     tibia_rotation_deg=fa.tibia_rotation_deg, tibia_translation_in=fa.tibia_translation_in,
-                    stiffness_sweep=[{"stiffness_lbf_per_in": x.stiffness_lbf_per_in, "status": x.status,
-                                      "ligament_force": dict(x.ligament_force),
-                                      "tibia_rotation_deg": x.tibia_rotation_deg}
-                                     for x in imp_knee.stiffness_sweep(deck)])
+                    stiffness_sweep=[_flexible_row(x) for x in imp_knee.stiffness_sweep(deck)])
+        to_sweep = imp_knee.stiffness_sweep(deck, FLEXIBLE_SWEEP_LBF_PER_IN, tension_only=True)
+        to = imp_knee.flexible_analysis(deck, stiffness_lbf_per_in=fa.stiffness_lbf_per_in, tension_only=True)
+        # the seed's removal rule in the flexible model: tension-only springs go slack in compression
+        base.update(removal_sequence=list(to.slack),
+                    tension_only=dict(_flexible_row(to), stability=to.stability,
+                                      sweep=[_flexible_row(x) for x in to_sweep]))
     elif model == "anatomical":
         from . import imp_anatomical
         a = imp_anatomical.anatomical_analysis()
@@ -108,6 +121,14 @@ def cmd_imp(args: argparse.Namespace) -> int:
             print(f"  ligament {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
         for k, v in doc["contact_force"].items():
             print(f"  contact {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
+        if "tension_only" in doc:
+            print("  tension-only springs (compressed ones go slack), stiffness continuation:")
+            for row in doc["tension_only"]["sweep"]:
+                lig = " ".join(f"{k}={v:8.1f}" for k, v in row["ligament_force"].items())
+                con = " ".join(f"{k}=" + ("   undet." if v is None else f"{v:8.1f}")
+                               for k, v in row["contact_force"].items())
+                print(f"    k = {row['stiffness_lbf_per_in']:8.2g} lbf/in  {row['status']:9s} {lig}  {con}  "
+                      f"slack {','.join(row['slack']) or '-'}  rotation {row['tibia_rotation_deg']:6.3f} deg")
     return 0 if doc["status"] in ("converged", "infeasible") else 1
 
 

@@ -9,7 +9,9 @@ Models (no solver here: every number comes from a ``linkage`` analysis):
 * rigid ligament model (Fig 3): the two equivalent linkages replaced by true higher pairs
   (quadric surfaces whose principal radii at the contact points are the deck's centre heights);
   N = 6, G = 4, H = 2, U = 4, F = 0;
-* flexible model (eq 2): ligament links replaced by linear springs, N = 10, S = 4, F = 4.
+* flexible model (eq 2): ligament links replaced by linear springs, N = 10, S = 4, F = 4; or by
+  tension-only springs (``tension_only=True``), which is the seed's removal rule made physical: a
+  ligament that would be compressed goes slack.
 
 Units. The deck's units are not stated in the thesis. Its condyle spacing is 2 units, its femoral
 radii 1.0-1.38 units, its ligaments about 2 units long and its patellar-tendon insertion 2 units
@@ -23,6 +25,13 @@ are linearly dependent: the structure is statically indeterminate by 1 in that p
 first-order (infinitesimal) freedom out of it, although eq 1 gives F = 0. The deck's loads do work
 on that freedom, so the rigid-link force analysis has no solution (``linkage.static_forces``
 reports INFEASIBLE), and the flexible model's forces grow without bound as the stiffness grows.
+
+With tension-only springs (stiffness continuation 1e4 ... 1e10 lbf/in, each solve started from the
+previous one) the equilibrium always has M (the PCL link) slack and J, K, L in tension with both
+contacts compressive: the tensile end state of the seed's procedure exists for every finite
+stiffness. The tibia's rotation from the design position falls from 13 deg to 0.5 deg, L stays at
+496-506 lbf, and J, K and the contacts grow about as k^0.2: they are the self-stress of the four
+coplanar lines, which the rigid structure leaves indeterminate.
 """
 from __future__ import annotations
 
@@ -519,49 +528,68 @@ def slack_path(deck: Deck | None = None, *, slack: str = "K", step_deg: float = 
 
 
 # ---------------------------------------------------------------------- flexible model
-def flexible_linkage(deck: Deck | None = None, *,
-                     stiffness_lbf_per_in: float = DEFAULT_STIFFNESS_LBF_PER_IN) -> linkage.Linkage:
-    """Eq 2 model: the ligament links J, K, L, M replaced by linear springs between their
-    attachment points (sphere centre on A, universal centre on FR), free length = design length
-    (unloaded at the design position), rate ``stiffness_lbf_per_in`` [lbf/in]."""
+#: Toe strain of the tension-only ligament springs (ParabolicLinearLaw transition strain): the
+#: rate is linear above 2 x this strain and the force is C1 at slack, which Newton needs.
+TENSION_ONLY_TOE_STRAIN = 0.001
+
+
+def flexible_linkage(deck: Deck | None = None, *, stiffness_lbf_per_in: float = DEFAULT_STIFFNESS_LBF_PER_IN,
+                     tension_only: bool = False) -> linkage.Linkage:
+    """Eq 2 model: the ligament links J, K, L, M replaced by springs between their attachment
+    points (sphere centre on A, universal centre on FR), free length = design length (unloaded at
+    the design position), rate ``stiffness_lbf_per_in`` [lbf/in]. ``tension_only``: the springs
+    go slack in compression (the seed's rule that a compressed ligament is removed), linear above
+    a 0.2 % parabolic toe (:data:`TENSION_ONLY_TOE_STRAIN`); else bilateral linear springs."""
     if not (np.isfinite(stiffness_lbf_per_in) and stiffness_lbf_per_in > 0):
         raise linkage.ModelError(f"stiffness must be positive, got {stiffness_lbf_per_in!r} lbf/in")
     deck = deck or read_knee_deck()
     lk = deck.linkage
     b = linkage.LinkageBuilder.from_linkage(lk)
-    b.name = "imp_knee_flexible"
+    b.name = "imp_knee_flexible_tension_only" if tension_only else "imp_knee_flexible"
     k = stiffness_lbf_per_in * FORCE_UNIT_N / LENGTH_UNIT_M
     for lig, (js, ju) in LIGAMENT_JOINTS.items():
         pa, pf = _joint_point(lk, js, 1), _joint_point(lk, ju, 2)
         b.remove_body(lig)
         b.add_point(f"{lig}_A", "A", pa, coordinates="global")
         b.add_point(f"{lig}_FR", "FR", pf, coordinates="global")
-        b.add_element(linkage.PointSpring(lig, f"{lig}_A", f"{lig}_FR", k, float(np.linalg.norm(pa - pf))))
+        L0 = float(np.linalg.norm(pa - pf))
+        if tension_only:
+            b.add_element(linkage.Ligament(lig, f"{lig}_A", f"{lig}_FR", linkage.ParabolicLinearLaw(
+                k * L0, L0, transition_strain=TENSION_ONLY_TOE_STRAIN)))
+        else:
+            b.add_element(linkage.PointSpring(lig, f"{lig}_A", f"{lig}_FR", k, L0))
     return b.build()
 
 
 @dataclass(frozen=True)
 class FlexibleAnalysis:
-    """Spring-restrained equilibrium: spring tensions [lbf], contact forces [lbf], tibial rotation
-    from the design position [deg] and displacement of its origin [in]."""
+    """Spring-restrained equilibrium: spring tensions [lbf], contact forces [lbf] (compressive
+    positive, None if not determinate), tibial rotation from the design position [deg] and
+    displacement of its origin [in]; ``slack``: tension-only springs at zero force; ``q`` the
+    equilibrium configuration (nq,) [SI]."""
 
     stiffness_lbf_per_in: float
+    tension_only: bool
     status: str
     iterations: int
     stability: str
     ligament_force: Mapping[str, float]
     contact_force: Mapping[str, float | None]
+    slack: tuple[str, ...]
     tibia_rotation_deg: float
     tibia_translation_in: float
     grubler_spatial: int
+    q: FloatArray
 
 
-def flexible_analysis(deck: Deck | None = None, *,
-                      stiffness_lbf_per_in: float = DEFAULT_STIFFNESS_LBF_PER_IN) -> FlexibleAnalysis:
-    """:func:`linkage.equilibrium` of the flexible model under F1, F2 from the design position."""
+def flexible_analysis(deck: Deck | None = None, *, stiffness_lbf_per_in: float = DEFAULT_STIFFNESS_LBF_PER_IN,
+                      tension_only: bool = False, q_start: FloatArray | None = None) -> FlexibleAnalysis:
+    """:func:`linkage.equilibrium` of the flexible model under F1, F2, from ``q_start`` (default
+    the design position; a neighbouring stiffness's solution makes stiff springs converge)."""
     deck = deck or read_knee_deck()
-    model = linkage.compile_linkage(flexible_linkage(deck, stiffness_lbf_per_in=stiffness_lbf_per_in))
-    eq = linkage.equilibrium(model, np.array(model.design_q))
+    model = linkage.compile_linkage(flexible_linkage(deck, stiffness_lbf_per_in=stiffness_lbf_per_in,
+                                                     tension_only=tension_only))
+    eq = linkage.equilibrium(model, np.array(model.design_q) if q_start is None else np.asarray(q_start))
     lig: dict[str, float] = {}
     for e in eq.elements:
         if e.name in LIGAMENTS:
@@ -576,21 +604,33 @@ def flexible_analysis(deck: Deck | None = None, *,
                 con[c] = None if w is None else w / FORCE_UNIT_N
     R, p = linkage.body_poses(model, eq.q)["A"]
     ang = math.degrees(math.acos(float(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))))
-    return FlexibleAnalysis(stiffness_lbf_per_in, eq.status.value, eq.iterations, eq.stability, lig, con,
-                            ang, float(np.linalg.norm(p)) / LENGTH_UNIT_M,
-                            eq2_count(N=10, S=4, G=4, H=0, R=10, U=4))
+    slack = tuple(n for n in LIGAMENTS if tension_only and lig.get(n, 0.0) == 0.0)
+    q = np.array(eq.q)
+    q.setflags(write=False)
+    return FlexibleAnalysis(stiffness_lbf_per_in, tension_only, eq.status.value, eq.iterations, eq.stability, lig,
+                            con, slack, ang, float(np.linalg.norm(p)) / LENGTH_UNIT_M,
+                            eq2_count(N=10, S=4, G=4, H=0, R=10, U=4), q)
 
 
 def stiffness_sweep(deck: Deck | None = None,
-                    stiffnesses_lbf_per_in: tuple[float, ...] = (1e4, 1e5, 1e6, 1e7)) -> tuple[FlexibleAnalysis, ...]:
-    """:func:`flexible_analysis` at each stiffness (ascending)."""
+                    stiffnesses_lbf_per_in: tuple[float, ...] = (1e4, 1e5, 1e6, 1e7), *,
+                    tension_only: bool = False) -> tuple[FlexibleAnalysis, ...]:
+    """:func:`flexible_analysis` at each stiffness in ascending order, each started from the
+    previous converged solution (continuation in stiffness)."""
     deck = deck or read_knee_deck()
-    return tuple(flexible_analysis(deck, stiffness_lbf_per_in=k) for k in stiffnesses_lbf_per_in)
+    out: list[FlexibleAnalysis] = []
+    q_start: FloatArray | None = None
+    for k in sorted(stiffnesses_lbf_per_in):
+        r = flexible_analysis(deck, stiffness_lbf_per_in=k, tension_only=tension_only, q_start=q_start)
+        out.append(r)
+        if r.status == "converged":
+            q_start = r.q
+    return tuple(out)
 
 
 __all__ = ["DECK_PATH", "LENGTH_UNIT_M", "FORCE_UNIT_N", "LIGAMENTS", "LIGAMENT_JOINTS", "CONTACT_JOINTS",
            "CONTACT_RADII_IN", "read_knee_deck", "eq1_count", "eq2_count", "KneeForces",
            "LowerPairAnalysis", "lower_pair_model", "lower_pair_analysis", "condyle_surfaces",
            "rigid_linkage", "RigidAnalysis", "rigid_analysis", "slack_path", "flexible_linkage",
-           "FlexibleAnalysis", "flexible_analysis", "stiffness_sweep", "free_coordinate", "HeldAnalysis",
+           "FlexibleAnalysis", "flexible_analysis", "stiffness_sweep", "TENSION_ONLY_TOE_STRAIN", "free_coordinate", "HeldAnalysis",
            "held_analysis", "force_table"]

@@ -168,3 +168,27 @@ def test_example_script_runs():
 def test_flexible_model_rejects_bad_stiffness(deck):
     with pytest.raises(linkage.ModelError, match="stiffness must be positive"):
         k.flexible_linkage(deck, stiffness_lbf_per_in=-1.0)
+
+
+def test_tension_only_flexible_model_ends_with_only_tensile_ligaments(deck):
+    # the seed's removal rule, physically: compressed ligament springs go slack. Under the deck's
+    # loads the PCL link M goes slack at every stiffness; J, K, L pull and both contacts push.
+    runs = k.stiffness_sweep(deck, (1e4, 1e5, 1e6, 1e7, 1e8), tension_only=True)
+    assert all(r.status == "converged" for r in runs)
+    for r in runs:
+        assert r.slack == ("M",)
+        assert min(r.ligament_force[n] for n in ("J", "K", "L")) > 0
+        assert min(r.contact_force.values()) > 0
+    rot = [r.tibia_rotation_deg for r in runs]
+    assert all(a > b for a, b in zip(rot, rot[1:]))              # approaches the rigid design position
+    # the out-of-plane member L stays nearly constant (within 2 % over four decades of stiffness);
+    # the in-plane set J, K, x0, x2 is the self-stress of the four coplanar lines, which the rigid
+    # structure leaves indeterminate: it grows without bound
+    L = [r.ligament_force["L"] for r in runs]
+    assert max(L) / min(L) - 1.0 < 0.02
+    assert runs[-1].ligament_force["K"] > 10 * runs[0].ligament_force["K"]
+
+
+def test_flexible_sweep_converges_at_every_stiffness_by_continuation(deck):
+    runs = k.stiffness_sweep(deck, (1e4, 1e5, 1e6, 1e7))
+    assert [r.status for r in runs] == ["converged"] * 4 and all(r.slack == () for r in runs)
