@@ -334,7 +334,11 @@ def tibial_balance(knee: ThreeBodyKnee, q: FloatArray, v: FloatArray, t: float, 
     pts = lk.point_positions(m, q, ["patella_apex", "tuberosity"])
     d = pts["patella_apex"] - pts["tuberosity"]
     e = d / np.linalg.norm(d)
-    F = sum(float(x.force) for x in ev.elements if x.name in ("patellar_ligament", "patellar_ligament_damper"))  # type: ignore[arg-type]
+    F = 0.0
+    for x in ev.elements:
+        if x.name in ("patellar_ligament", "patellar_ligament_damper"):
+            assert not isinstance(x.force, tuple)       # two-point elements carry a scalar tension
+            F += float(x.force)
     arm_c = float(np.cross(pts["tuberosity"] - (p + r_c), e)[2])
     s = float(np.cross(r_c, n)[2])
     M_pl = float(np.cross(pts["tuberosity"] - p, F * e)[2])

@@ -13,7 +13,7 @@ from .compiled import Model
 from .constraints import body_poses, joint_variable_rows
 from .exceptions import ModelError
 from .forces import (BlankevoortLaw, BodyTorque, JointDamper, JointForce, JointSpring, Ligament,
-                     LinearSpringLaw, PointDamper, PointForce, PointSpring)
+                     PointDamper, PointForce, PointSpring)
 from .joints import joint_variables
 from .model import Point
 from .timeloads import TimeForce, TimeJointForce
@@ -22,7 +22,39 @@ FloatArray = NDArray[np.float64]
 
 #: Cached lookups of :func:`evaluate_loads` for a model's own elements: points by name, the pin
 #: frames to evaluate, point name -> row in those frames, body name -> row, spring laws by name.
-_LoadsPlan = tuple[dict[str, Point], list[int], dict[str, int], dict[str, int], dict[str, LinearSpringLaw]]
+_LoadsPlan = tuple[dict[str, Point], tuple[int, ...], dict[str, int], dict[str, int], "_TwoPointPlan"]
+
+
+@dataclass(frozen=True, slots=True)
+class _TwoPointPlan:
+    """Two-point elements of an element list: (position in the list, element, kind, law | None for
+    a damper) and the rows of their two points in the frame list."""
+
+    elements: tuple[tuple[int, Any, str, Any], ...]
+    ia: NDArray[np.int64]
+    ib: NDArray[np.int64]
+
+    def __bool__(self) -> bool:
+        return bool(self.elements)
+
+
+def _loads_plan(model: Model, elems: Sequence[Any]) -> _LoadsPlan:
+    needed = sorted({n for e in elems for n in _points_of(e)})
+    body_names = sorted({e.body for e in elems if isinstance(e, BodyTorque)})
+    frames = tuple([model.frame_of_point(n) for n in needed] + [model.body_frames[b] for b in body_names])
+    idx = {n: k for k, n in enumerate(needed)}
+    tp: list[tuple[int, Any, str, Any]] = []
+    for k, e in enumerate(elems):
+        if isinstance(e, PointSpring):
+            tp.append((k, e, "spring", e.law()))
+        elif isinstance(e, PointDamper):
+            tp.append((k, e, "damper", None))
+        elif isinstance(e, Ligament):
+            tp.append((k, e, "ligament", e.law))
+    two_point = _TwoPointPlan(tuple(tp), np.array([idx[t[1].point_a] for t in tp], dtype=np.int64),
+                              np.array([idx[t[1].point_b] for t in tp], dtype=np.int64))
+    return ({p.name: p for p in model.linkage.points}, frames, idx,
+            {b: len(needed) + k for k, b in enumerate(body_names)}, two_point)
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,56 +135,47 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
     dissipative = False
     plan: _LoadsPlan | None = model.cache.get("loads_plan") if elements is None else None
     if plan is None:
-        needed = sorted({n for e in elems for n in _points_of(e)})
-        body_names = sorted({e.body for e in elems if isinstance(e, BodyTorque)})
-        frames = [model.frame_of_point(n) for n in needed] + [model.body_frames[b] for b in body_names]
-        plan = ({p.name: p for p in model.linkage.points}, frames,
-                {n: k for k, n in enumerate(needed)}, {b: len(needed) + k for k, b in enumerate(body_names)},
-                {e.name: e.law() for e in elems if isinstance(e, PointSpring)})
+        plan = _loads_plan(model, elems)
         if elements is None:
             model.cache["loads_plan"] = plan
-    points, frames, idx, bidx, spring_laws = plan
+    points, frames, idx, bidx, two_point = plan
     if frames:
         P, R_pts, J = model.tree.frame_jacobians(q, frames)
     # two-point elements: geometry and length rates for all of them in a few array operations
-    two_point = [k for k, e in enumerate(elems) if isinstance(e, (PointSpring, Ligament, PointDamper))]
+    tp_state: dict[int, ElementState] = {}
     if two_point:
-        ia_all = np.array([idx[elems[k].point_a] for k in two_point])
-        ib_all = np.array([idx[elems[k].point_b] for k in two_point])
+        ia_all, ib_all = two_point.ia, two_point.ib
         d_all = P[ib_all] - P[ia_all]
         L_all = np.sqrt(np.einsum("ij,ij->i", d_all, d_all))
         if np.min(L_all) < 1e-12:
-            bad = elems[two_point[int(np.argmin(L_all))]].name
+            bad = two_point.elements[int(np.argmin(L_all))][1].name
             raise ModelError(f"element {bad!r}: its two points coincide (zero length)")
         u_all = d_all / L_all[:, None]
         uJ_all = np.einsum("ni,nij->nj", u_all, J[ib_all, :3] - J[ia_all, :3])   # dL/dv, (n, nv)
         Ldot_all = (uJ_all @ vv).tolist()
         L_list = L_all.tolist()
-        T_all = np.zeros(len(two_point))
-        slot = {k: i for i, k in enumerate(two_point)}
-    for k_e, e in enumerate(elems):
-        if isinstance(e, (PointSpring, Ligament, PointDamper)):
-            i2 = slot[k_e]
-            ia, ib = int(ia_all[i2]), int(ib_all[i2])
+        T_all = np.zeros(len(L_list))
+        for i2, (k_e, e, kind, law) in enumerate(two_point.elements):
             L = L_list[i2]
-            u = u_all[i2]
             L_dot = Ldot_all[i2]
-            if isinstance(e, PointDamper):
+            if law is None:                                    # a damper
                 T, E = e.damping_Ns_per_m * L_dot, 0.0
                 dissipative = True
             else:
-                law = spring_laws[e.name] if isinstance(e, PointSpring) else e.law
                 T, E = law.force(L), law.energy(L)
-                if isinstance(law, BlankevoortLaw) and law.damping_Ns > 0:
+                if type(law) is BlankevoortLaw and law.damping_Ns > 0:
                     T += law.damping_force(L, L_dot)
                     dissipative = True
             T_all[i2] = T
             V += E
-            _add(bw, points[e.point_a].body, T * u, P[ia])
-            _add(bw, points[e.point_b].body, -T * u, P[ib])
-            slack = isinstance(e, Ligament) and T == 0.0
-            kind = "spring" if isinstance(e, PointSpring) else ("damper" if isinstance(e, PointDamper) else "ligament")
-            states.append(ElementState(e.name, kind, float(T), L, slack, float(E)))
+            if bw is not None:
+                u = u_all[i2]
+                _add(bw, points[e.point_a].body, T * u, P[ia_all[i2]])
+                _add(bw, points[e.point_b].body, -T * u, P[ib_all[i2]])
+            tp_state[k_e] = ElementState(e.name, kind, float(T), L, kind == "ligament" and T == 0.0, float(E))
+    for k_e, e in enumerate(elems):
+        if k_e in tp_state:
+            states.append(tp_state[k_e])
         elif isinstance(e, PointForce):
             ip = idx[e.point]
             if e.direction is not None:
