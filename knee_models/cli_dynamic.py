@@ -78,8 +78,9 @@ def cmd_impact(args: argparse.Namespace) -> int:
 
 def kick_document(args: argparse.Namespace) -> dict[str, Any]:
     """The JSON document of ``knee kick`` (peaks; the series with ``--series``)."""
+    lig = None if args.ligaments == "all-slack" else engin_2d.get_setup(args.ligaments)
     r = patella_2d.kick(amplitude_N=args.amplitude, duration_s=args.duration, t_end_s=args.t_end, dt_s=args.dt,
-                        gravity=args.gravity)
+                        gravity=args.gravity, ligaments=lig)
     doc: dict[str, Any] = dict(r.summary())
     if args.series:
         doc.update(t_s=r.t_s, flexion_deg=r.flexion_deg, tibiofemoral_force_N=r.tibiofemoral_force_N,
@@ -99,10 +100,14 @@ def cmd_kick(args: argparse.Namespace) -> int:
               f" {doc['status']}")
         print(f"  peak tibial angular acceleration {doc['peak_tibial_angular_acceleration_rad_s2']:.0f} rad/s^2 "
               f"(seed ~{doc['seed_peak_tibial_angular_acceleration_rad_s2']:.0f})")
+        t_eng = doc["first_ligament_engagement_s"]
+        qp, qh = (doc["quadriceps_phase_peak_tibial_angular_acceleration_rad_s2"],
+                  doc["quadriceps_phase_peak_hinge_equivalent_rad_s2"])
+        before = (f"before it: peak {qp:.0f} rad/s^2, hinge-equivalent {qh:.0f} rad/s^2" if qp is not None
+                  else "taut from the start")
         print(f"  (raw peak at {1e3 * doc['peak_time_s']:.1f} ms; first ligament taut: {doc['first_engaged_ligament']} at "
-              f"{1e3 * (doc['first_ligament_engagement_s'] or float('nan')):.1f} ms; before it: peak "
-              f"{doc['quadriceps_phase_peak_tibial_angular_acceleration_rad_s2']:.0f} rad/s^2, hinge-equivalent "
-              f"{doc['quadriceps_phase_peak_hinge_equivalent_rad_s2']:.0f} rad/s^2)")
+              f"{1e3 * (t_eng if t_eng is not None else float('nan')):.1f} ms; {before}; 50 Hz low-passed peak "
+              f"{doc['filtered_peak_tibial_angular_acceleration_rad_s2']:.0f} rad/s^2)")
         print(f"  peak tibio-femoral {doc['peak_tibiofemoral_force_N']:.0f} N, patello-femoral "
               f"{doc['peak_patellofemoral_force_N']:.0f} N, least flexion {doc['min_flexion_deg']:.1f} deg")
     return 0 if doc["status"] == "converged" else 1
@@ -148,6 +153,9 @@ def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse
     k.add_argument("--t-end", dest="t_end", type=float, default=None, help="run length [s] (default: duration)")
     k.add_argument("--dt", type=float, default=1e-4, help="time step [s]")
     k.add_argument("--gravity", action="store_true")
+    k.add_argument("--ligaments", choices=[s for s in setups if engin_2d.SETUPS[s].law == "wismans"] + ["all-slack"],
+                   default=engin_2d.ENGIN_TUMER_1993.name,
+                   help="ligament set (default the 1993 set; all-slack: every ligament slack at the start)")
     k.add_argument("--series", action="store_true", help="include the time series in the JSON")
     k.add_argument("--plot", default=None, help="write a figure to this file")
     k.add_argument("--json", action="store_true")

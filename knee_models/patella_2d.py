@@ -29,16 +29,24 @@ Geometry: the patella and groove geometry is NOT printed in any seed. Everything
   the origin (seed 004's minimum wrap distance);
   stiffness k = 1e5 N per unit strain (k / L0 ~ 1.6e6 N/m; E A with E ~ 0.65-1 GPa, A ~ 100 mm^2),
   transition strain 0.01, damper 100 N s/m (see "Kick diagnosis" for why this value is kept);
-* ligaments: the section 1.4 attachments of engin_2d, Wismans law, each ligament exactly slack at the
-  55 deg start (the 1993 set's full-extension slack lengths put the PCL at ~50 % strain at 55 deg,
-  see engin_2d; so this start state is OUR choice, as for the 1983 set).
+* ligaments (default): the 1993 set of engin_2d (:data:`knee_models.engin_2d.ENGIN_TUMER_1993`:
+  Wismans law, eps_b = 0.03, full-extension slack lengths, calibrated cruciates), which the
+  three-body model of the same authors shares, started in its ligament-balanced contact position
+  (ACL +0.5 %, PCL +0.3 %, collaterals slack at 55 deg). ``ligaments=None`` gives the variant of the
+  kick diagnosis below: section 1.4 attachments, every ligament exactly slack at the start.
+
+Default kick (1993 set, dt 1e-4): peak tibial angular acceleration 479 rad/s^2 at 35 ms, 50 deg
+(seed ~360: +33 %; 50 Hz low-passed 258), peak tibio-femoral 1203 N, patello-femoral 1375 N (PF
+above TF as in the seed, 79 % of the time), least flexion 2.2 deg; ligament peaks ACL 102, PCL 47,
+LCL 72, MCL 6 N; both contacts open near the end of the pulse (88 and 95 ms).
 
 Kicking run (seed 000): quadriceps force an exponentially decaying sinusoidal pulse (the envelope
 of :class:`linkage.DecayingSinePulse`, assumed: knee_parameters.md section 1.5) of 0.1 s and
 2650 N "amplitude" (with that envelope the force peaks at 1180 N at 30 ms), from rest at 55 deg
 flexion. The seed reports a peak tibial angular acceleration of ~360 rad/s^2 and PF > TF.
 
-Kick diagnosis (numbers at dt 1e-4 unless stated; :class:`KickResult` carries every series):
+Kick diagnosis of the all-slack variant (``ligaments=None``; numbers at dt 1e-4 unless stated;
+:class:`KickResult` carries every series):
 
 * The raw peak |d omega/dt| (1913 / 1916 / 1923 rad/s^2 at dt 5e-4 / 2e-4 / 1e-4, at 36.5-37.2 ms,
   55.3 deg) does not grow as dt shrinks: it is a finite event, not an impulse. No contact opens or
@@ -194,9 +202,15 @@ def _p3(xy: tuple[float, float]) -> tuple[float, float, float]:
 
 def build_three_body_knee(*, quadriceps: object = None, hamstrings: object = None, gastrocnemius: object = None,
                           start_flexion_deg: float = 55.0, geometry: PatellaGeometry = PATELLA_GEOMETRY,
-                          mass_kg: float = 4.0, inertia_kg_m2: float = 0.1, gravity: bool = False) -> ThreeBodyKnee:
+                          mass_kg: float = 4.0, inertia_kg_m2: float = 0.1, gravity: bool = False,
+                          ligaments: E.LigamentSetup | None = E.ENGIN_TUMER_1993) -> ThreeBodyKnee:
     """Build the three-body knee (module docstring) with muscle force waveforms [N] (callables of
-    t [s]; None: zero).
+    t [s]; None: zero). ``ligaments``: a 'wismans' :class:`knee_models.engin_2d.LigamentSetup`,
+    default ``ENGIN_TUMER_1993`` (the 1993 two-body model's ligaments, which the three-body model of
+    the same authors shares): its attachments, its full-extension slack lengths and its start
+    contact abscissa (ligament-balanced: ACL and PCL just taut); or None - the section 1.4
+    attachments with every ligament exactly slack in the closed start state and the tibial contact
+    at the plateau bottom (the variant of the kick diagnosis in the module notes).
 
     Raises
     ------
@@ -204,8 +218,12 @@ def build_three_body_knee(*, quadriceps: object = None, hamstrings: object = Non
         Bad data, or the start configuration does not close.
     """
     geo = geometry
+    if ligaments is not None and ligaments.law != "wismans":
+        raise lk.ModelError(f"three-body knee: ligament set-up {ligaments.name!r} uses the {ligaments.law!r} law; "
+                            "the three-body model takes a 'wismans' set-up (or None)")
+    lig_data = E.SCHUTTE_2D_LIGAMENTS if ligaments is None else ligaments.ligaments
     th = -math.radians(start_flexion_deg)
-    u_c = E.U_C_PLATEAU_BOTTOM_M
+    u_c = E.U_C_PLATEAU_BOTTOM_M if ligaments is None else ligaments.start_tibial_contact_u_m
     x_c, x0, y0 = E.contact_configuration(th, u_c)
     R_P, p_P = _patella_pose(geo.start_contact_angle_deg, geo)
     _, s_groove = _groove_point_param(geo.start_contact_angle_deg, geo)
@@ -214,7 +232,10 @@ def build_three_body_knee(*, quadriceps: object = None, hamstrings: object = Non
     apex = p_P + R_P @ np.array(_p3(geo.apex_P))
     tub = E._tibia_world(geo.tuberosity_T, x0, y0, th)
     guess_slack = dict(lig_len, patellar_ligament=float(np.linalg.norm(tub - apex)))
-    lin, model = _assemble(guess_slack, geo, (x_c, u_c, s_groove), quadriceps, hamstrings, gastrocnemius, mass_kg, inertia_kg_m2, gravity)
+    if ligaments is not None:
+        guess_slack.update(E.slack_lengths(ligaments))
+    lin, model = _assemble(guess_slack, geo, (x_c, u_c, s_groove), quadriceps, hamstrings, gastrocnemius, mass_kg,
+                           inertia_kg_m2, gravity, lig_data)
     q_guess = lk.configuration_from_body_poses(
         model, {"tibia": (_rot(th), np.array([x0, y0, 0.0])), "patella": (R_P, p_P)},
         {TF_PAIR: np.array([x_c, u_c]), PF_PAIR: np.array([s_groove, 0.0])})
@@ -224,16 +245,21 @@ def build_three_body_knee(*, quadriceps: object = None, hamstrings: object = Non
     # so each ligament (and the patellar ligament) is exactly slack at t = 0 (the closure moves
     # the patella by ~0.1 mm from the guess: the first pass left the patellar ligament 2 N taut)
     pos = lk.point_positions(model, q0)
-    slack = {n: float(np.linalg.norm(pos[f"{n}_tibia"] - pos[f"{n}_femur"])) for n in E.LIGAMENT_NAMES}
+    if ligaments is None:
+        slack = {n: float(np.linalg.norm(pos[f"{n}_tibia"] - pos[f"{n}_femur"])) for n in E.LIGAMENT_NAMES}
+    else:
+        slack = dict(E.slack_lengths(ligaments))
     slack["patellar_ligament"] = float(np.linalg.norm(pos["tuberosity"] - pos["patella_apex"]))
-    lin, model = _assemble(slack, geo, (x_c, u_c, s_groove), quadriceps, hamstrings, gastrocnemius, mass_kg, inertia_kg_m2, gravity)
+    lin, model = _assemble(slack, geo, (x_c, u_c, s_groove), quadriceps, hamstrings, gastrocnemius, mass_kg,
+                           inertia_kg_m2, gravity, lig_data)
     r = float(np.max(np.abs(lk.constraint_residual(model, q0)))) if model.nv else 0.0
     return ThreeBodyKnee(lin, model, q0, float(start_flexion_deg), slack, geo, r, float(mass_kg), float(inertia_kg_m2))
 
 
 def _assemble(slack: Mapping[str, float], geo: PatellaGeometry, params: tuple[float, float, float],
               quadriceps: object, hamstrings: object, gastrocnemius: object, mass_kg: float,
-              inertia_kg_m2: float, gravity: bool) -> tuple[lk.Linkage, lk.Model]:
+              inertia_kg_m2: float, gravity: bool,
+              lig_data: tuple[E.LigamentData, ...] = E.SCHUTTE_2D_LIGAMENTS) -> tuple[lk.Linkage, lk.Model]:
     """The linkage and compiled model with the given slack lengths [m]; ``params`` = start
     contact parameters (x_c, u_c, s_groove) [m] of the closed-form guess."""
     zero = lk.TabulatedLoad((0.0, 1.0), (0.0, 0.0))
@@ -257,7 +283,7 @@ def _assemble(slack: Mapping[str, float], geo: PatellaGeometry, params: tuple[fl
     b.add_point("tuberosity", "tibia", _p3(geo.tuberosity_T))
     b.add_point("hamstrings", "tibia", _p3(geo.hamstrings_T))
     b.add_point("gastrocnemius", "tibia", _p3(geo.gastrocnemius_T))
-    for L in E.SCHUTTE_2D_LIGAMENTS:
+    for L in lig_data:
         b.add_point(f"{L.name}_femur", "femur", E._femur_world(L.femur_xy))
         b.add_point(f"{L.name}_tibia", "tibia", _p3(L.tibia_uv))
         b.add_element(lk.Ligament(L.name, f"{L.name}_femur", f"{L.name}_tibia",
@@ -398,8 +424,9 @@ class KickResult:
     peak_time_s: float = float("nan")
     first_ligament_engagement_s: float | None = None
     first_engaged_ligament: str | None = None
-    quadriceps_phase_peak_tibial_angular_acceleration_rad_s2: float = float("nan")
-    quadriceps_phase_peak_hinge_equivalent_rad_s2: float = float("nan")
+    ligament_setup: str = ""
+    quadriceps_phase_peak_tibial_angular_acceleration_rad_s2: float | None = None
+    quadriceps_phase_peak_hinge_equivalent_rad_s2: float | None = None
     filtered_peak_tibial_angular_acceleration_rad_s2: float = float("nan")
     patellofemoral_above_tibiofemoral_share: float = float("nan")
 
@@ -421,6 +448,7 @@ class KickResult:
                 "peak_tibiofemoral_force_N": self.peak_tibiofemoral_force_N,
                 "peak_patellofemoral_force_N": self.peak_patellofemoral_force_N,
                 "min_flexion_deg": self.min_flexion_deg,
+                "ligament_setup": self.ligament_setup,
                 "seed_peak_tibial_angular_acceleration_rad_s2": SEED_PEAK_ANGULAR_ACCELERATION,
                 "peak_time_s": self.peak_time_s,
                 "first_ligament_engagement_s": self.first_ligament_engagement_s,
@@ -457,10 +485,12 @@ def _lowpass_peak(t: FloatArray, y: FloatArray, cutoff_hz: float) -> float:
 
 def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DURATION_S, t_end_s: float | None = None,
          dt_s: float = 1e-4, method: str = "mde", integrator: str = "rk4", start_flexion_deg: float = 55.0,
-         geometry: PatellaGeometry = PATELLA_GEOMETRY, gravity: bool = False) -> KickResult:
+         geometry: PatellaGeometry = PATELLA_GEOMETRY, gravity: bool = False,
+         ligaments: E.LigamentSetup | None = E.ENGIN_TUMER_1993) -> KickResult:
     """Seed 000 section 3.5 kicking run: quadriceps exp-sine pulse ``amplitude_N`` [N] of
     ``duration_s`` [s] from rest at ``start_flexion_deg`` [deg]; run ``t_end_s`` (default the
-    pulse). Both contacts unilateral. See :class:`KickResult` for what is reported.
+    pulse). Both contacts unilateral. ``ligaments``: see :func:`build_three_body_knee`. See
+    :class:`KickResult` for what is reported.
 
     Raises
     ------
@@ -471,7 +501,7 @@ def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DUR
         raise lk.ModelError("kick: amplitude, duration and dt must be positive")
     wave = lk.DecayingSinePulse(float(amplitude_N), float(duration_s))
     knee = build_three_body_knee(quadriceps=wave, start_flexion_deg=start_flexion_deg, geometry=geometry,
-                                 gravity=gravity)
+                                 gravity=gravity, ligaments=ligaments)
     opts = lk.SimulationOptions(method=method, integrator=integrator, unilateral=(TF_PAIR, PF_PAIR), restitution=0.0)
     t_end = duration_s if t_end_s is None else t_end_s
     res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts)
@@ -505,7 +535,9 @@ def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DUR
     first = min(engaged, key=lambda x: engaged[x]) if engaged else None
     t_eng = float(t[engaged[first]]) if first is not None else None
     phase = t < t_eng if t_eng is not None else np.ones(n, dtype=bool)
-    phase[0] = True
+    # no quadriceps-only phase when a ligament is taut from the start (the 1993 set's cruciates)
+    q_peak = float(np.max(np.abs(acc[phase]))) if np.count_nonzero(phase) >= 2 else None
+    q_hinge = float(np.max(hinge[phase])) if np.count_nonzero(phase) >= 2 else None
     status, message = res.status, res.message
     if status is lk.SolverStatus.CONVERGED and t[-1] < t_end - 1e-9:
         status, message = lk.SolverStatus.MAX_ITER, f"run stopped at t = {t[-1]:.6g} s before {t_end:.6g} s"
@@ -515,8 +547,9 @@ def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DUR
                       ligament_forces_N=ligs, tibial_angular_acceleration_balance_rad_s2=bal,
                       hinge_equivalent_acceleration_rad_s2=hinge, patellar_moment_arm_m=arm,
                       peak_time_s=float(t[k_peak]), first_ligament_engagement_s=t_eng, first_engaged_ligament=first,
-                      quadriceps_phase_peak_tibial_angular_acceleration_rad_s2=float(np.max(np.abs(acc[phase]))),
-                      quadriceps_phase_peak_hinge_equivalent_rad_s2=float(np.max(hinge[phase])),
+                      ligament_setup="all-slack" if ligaments is None else ligaments.name,
+                      quadriceps_phase_peak_tibial_angular_acceleration_rad_s2=q_peak,
+                      quadriceps_phase_peak_hinge_equivalent_rad_s2=q_hinge,
                       filtered_peak_tibial_angular_acceleration_rad_s2=_lowpass_peak(t, acc, ACCELERATION_FILTER_CUTOFF_HZ),
                       patellofemoral_above_tibiofemoral_share=float(np.mean(N_pf > N_tf)))
 

@@ -13,6 +13,13 @@ from knee_models import patella_2d as P
 
 @pytest.fixture(scope="module")
 def kick():
+    """The all-slack variant of the kick diagnosis (module notes)."""
+    return P.kick(dt_s=5e-4, ligaments=None)
+
+
+@pytest.fixture(scope="module")
+def kick_1993():
+    """The default kick: the 1993 ligament set, cruciates just taut at the start."""
     return P.kick(dt_s=5e-4)
 
 
@@ -25,7 +32,7 @@ def test_groove_polynomial_is_the_seed004_circle():
 
 def test_start_configuration_closes_with_every_ligament_slack():
     import linkage as lk
-    k = P.build_three_body_knee()
+    k = P.build_three_body_knee(ligaments=None)
     assert k.closure_residual < 1e-10
     assert 0.04 < k.slack_lengths_m["patellar_ligament"] < 0.07      # a plausible patellar ligament [m]
     # slack lengths are measured in the CLOSED start configuration: no element is pre-tensioned
@@ -65,7 +72,8 @@ def test_quadriceps_phase_acceleration_is_the_patellar_ligament_moment(kick):
     Recomputed here from positions and the patellar force only."""
     import linkage as lk
     from knee_models import engin_2d as E
-    knee = P.build_three_body_knee(quadriceps=lk.DecayingSinePulse(P.KICK_QUADRICEPS_N, P.KICK_DURATION_S))
+    knee = P.build_three_body_knee(quadriceps=lk.DecayingSinePulse(P.KICK_QUADRICEPS_N, P.KICK_DURATION_S),
+                                   ligaments=None)
     t_eng = kick.first_ligament_engagement_s
     assert kick.first_engaged_ligament == "ACL" and 0.01 < t_eng < 0.06
     res = lk.simulate(knee.model, knee.q0, None, t_eng - 1e-3, kick.dt_s,
@@ -139,9 +147,33 @@ def test_kick_rejects_bad_input():
         P.kick(amplitude_N=-1.0)
 
 
+def test_default_kick_with_the_1993_ligaments_vs_seed(kick_1993):
+    k = kick_1993
+    assert k.converged, k.message
+    assert k.ligament_setup == "engin_tumer_1993"
+    # the cruciates are taut from the start: no quadriceps-only phase, no sliding before a catch
+    assert k.first_ligament_engagement_s == 0.0 and k.quadriceps_phase_peak_tibial_angular_acceleration_rad_s2 is None
+    assert 0.0 < k.min_flexion_deg < 15.0                       # seed: 55 -> 5.5 deg within the pulse
+    assert k.peak_patellofemoral_force_N > k.peak_tibiofemoral_force_N     # seed: PF above TF
+    # seed ~360 rad/s^2; this set gives ~470 at dt 5e-4 (the issue note), against ~1900 all-slack
+    assert 300.0 < k.peak_tibial_angular_acceleration_rad_s2 < 700.0
+    fd = k.tibial_angular_acceleration_rad_s2[1:-1]
+    bal = k.tibial_angular_acceleration_balance_rad_s2[1:-1]
+    # the moment balance holds (central differences at 5e-4 s blunt the first millisecond's rise)
+    assert np.max(np.abs(fd - bal)) < 0.15 * np.max(np.abs(bal)) and np.corrcoef(fd, bal)[0, 1] > 0.99
+    assert np.min(k.tibiofemoral_force_N) > -1e-6 and np.min(k.patellofemoral_force_N) > -1e-6
+
+
+def test_three_body_knee_rejects_a_quadratic_ligament_set():
+    import linkage as lk
+    from knee_models import engin_2d as E
+    with pytest.raises(lk.ModelError, match="wismans"):
+        P.build_three_body_knee(ligaments=E.ENGIN_MOEINZADEH_1983)
+
+
 def test_cli_kick_json(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "arthrolab", "knee", "kick", "--dt", "5e-4", "--json"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-m", "arthrolab", "knee", "kick", "--dt", "5e-4", "--ligaments", "all-slack",
+                           "--json"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     for key in ("peak_tibial_angular_acceleration_rad_s2", "peak_tibiofemoral_force_N", "peak_patellofemoral_force_N",
