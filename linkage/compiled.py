@@ -28,6 +28,7 @@ class ModelCache(TypedDict, total=False):
     row_plan: _RowPlan          # closure-row index arrays (constraints.py)
     loads_plan: _LoadsPlan      # point/frame lookups of the linkage's own elements (loads.py)
     all_pairs_planar: bool      # every higher pair is a planar-curve pair (constraints.py)
+    pair_frames: tuple[int, ...]  # frame1, frame2 of every higher pair (constraints.py)
 
 
 @dataclass(frozen=True, slots=True)

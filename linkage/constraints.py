@@ -208,6 +208,21 @@ def _row_plan(model: Model) -> _RowPlan:
     return plan
 
 
+def _pair_frame_state(model: Model, q: FloatArray, need_J: bool
+                      ) -> tuple[tuple[int, ...], FloatArray, FloatArray, FloatArray | None]:
+    """The curve/surface frames of every higher pair (frame1, frame2 of each, in order) with their
+    positions (2n, 3), rotations (2n, 3, 3) and, if asked, Jacobians (2n, 6, nv)."""
+    frames = model.cache.get("pair_frames")
+    if frames is None:
+        frames = tuple(f for r in model.pair_records for f in (r.frame1, r.frame2))
+        model.cache["pair_frames"] = frames
+    if need_J:
+        p, R, J = model.tree.frame_jacobians(q, frames)
+        return frames, p, R, J
+    p, R = model.tree.frame_poses(q, frames)
+    return frames, p, R, None
+
+
 def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[str] = frozenset()
                ) -> tuple[FloatArray, FloatArray | None]:
     """Rows of every higher pair (order of ``model.pair_records``): surfaces: P1 - P2 (3),
@@ -220,14 +235,7 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
     if released:
         return _pair_rows_released(model, q, need_J, released)
     recs = model.pair_records
-    frames: list[int] = []
-    for r in recs:
-        frames += [r.frame1, r.frame2]
-    if need_J:
-        p, R, J = model.tree.frame_jacobians(q, frames)
-    else:
-        p, R = model.tree.frame_poses(q, frames)
-        J = None
+    frames, p, R, J = _pair_frame_state(model, q, need_J)
     n_rows = sum(r.pair.n_rows for r in recs)
     res = np.empty(n_rows)
     jac = np.zeros((n_rows, model.nv)) if need_J else None
@@ -299,13 +307,7 @@ def _pair_rows_released(model: Model, q: FloatArray, need_J: bool, released: fro
     out_r: list[float] = []
     out_J: list[FloatArray] = []
     row = 0
-    frames: list[int] = []
-    for r in model.pair_records:
-        frames += [r.frame1, r.frame2]
-    if need_J:
-        p, R, J = model.tree.frame_jacobians(q, frames)
-    else:
-        p, R = model.tree.frame_poses(q, frames)
+    _, p, R, J = _pair_frame_state(model, q, need_J)
     for k, rec in enumerate(model.pair_records):
         n = rec.pair.n_rows
         if rec.name not in released:
@@ -328,6 +330,7 @@ def _pair_rows_released(model: Model, q: FloatArray, need_J: bool, released: fro
             w = R2 @ e2.dr[:, a]
             out_r.append(float(d @ w))
             if need_J:
+                assert J is not None
                 J1, J2 = J[2 * k], J[2 * k + 1]
                 JP1 = J1[:3] - _skew(P1 - o1) @ J1[3:]
                 JP2 = J2[:3] - _skew(P2 - o2) @ J2[3:]
@@ -414,51 +417,6 @@ def _pair_drift(model: Model, q: FloatArray, v: FloatArray) -> FloatArray:
     return (Jp - Jm) @ v / (2.0 * h)
 
 
-def _planar_pair_drift(model: Model, q: FloatArray, v: FloatArray) -> FloatArray:
-    """Exact gamma of the engaged planar-curve pair rows, from the motion of the curve frames at
-    zero acceleration and the curves' derivatives up to the third."""
-    recs = model.pair_records
-    frames: list[int] = []
-    for r in recs:
-        frames += [r.frame1, r.frame2]
-    p, R = model.tree.frame_poses(q, frames)
-    lin, ang, acc, alpha = model.tree.frame_motion(q, v, frames)
-    out: list[float] = []
-    for k, rec in enumerate(recs):
-        hp = rec.pair
-        i1, i2 = 2 * k, 2 * k + 1
-        R1, R2 = R[i1], R[i2]
-        w1, w2, al1, al2 = ang[i1], ang[i2], alpha[i1], alpha[i2]
-        s1, s2 = float(q[rec.iq]), float(q[rec.iq + 1])
-        sd1, sd2 = float(v[rec.iv]), float(v[rec.iv + 1])
-        f, f1, f2, f3 = hp.surface1.derivatives(s1)
-        g, g1, g2, g3 = hp.surface2.derivatives(s2)
-        rho1, rho2 = R1 @ np.array([s1, f, 0.0]), R2 @ np.array([s2, g, 0.0])
-        t1, t2 = R1 @ np.array([1.0, f1, 0.0]), R2 @ np.array([1.0, g1, 0.0])      # dr/ds (world)
-        c1, c2 = R1 @ np.array([0.0, f2, 0.0]), R2 @ np.array([0.0, g2, 0.0])      # d2r/ds2 (world)
-        Pd1 = lin[i1] + _cross3(w1, rho1) + t1 * sd1
-        Pd2 = lin[i2] + _cross3(w2, rho2) + t2 * sd2
-        Pdd1 = (acc[i1] + _cross3(al1, rho1) + _cross3(w1, _cross3(w1, rho1)) + 2.0 * sd1 * _cross3(w1, t1)
-                + c1 * sd1 ** 2)
-        Pdd2 = (acc[i2] + _cross3(al2, rho2) + _cross3(w2, _cross3(w2, rho2)) + 2.0 * sd2 * _cross3(w2, t2)
-                + c2 * sd2 ** 2)
-        d = (rho1 + p[i1]) - (rho2 + p[i2])
-        dd, ddd = Pd1 - Pd2, Pdd1 - Pdd2
-        for axis in (R1[:, 0], R1[:, 1]):
-            wa = _cross3(w1, axis)
-            out.append(float(ddd @ axis + 2.0 * dd @ wa + d @ (_cross3(al1, axis) + _cross3(w1, wa))))
-        nu = R1 @ np.array([-f1, 1.0, 0.0])
-        dnu = R1 @ np.array([-f2, 0.0, 0.0])
-        ddnu = R1 @ np.array([-f3, 0.0, 0.0])
-        nu_d = _cross3(w1, nu) + dnu * sd1
-        nu_dd = _cross3(al1, nu) + _cross3(w1, _cross3(w1, nu)) + 2.0 * sd1 * _cross3(w1, dnu) + ddnu * sd1 ** 2
-        ddt2 = R2 @ np.array([0.0, g3, 0.0])
-        t_d = _cross3(w2, t2) + c2 * sd2
-        t_dd = _cross3(al2, t2) + _cross3(w2, _cross3(w2, t2)) + 2.0 * sd2 * _cross3(w2, c2) + ddt2 * sd2 ** 2
-        out.append(float(nu_dd @ t2 + 2.0 * nu_d @ t_d + nu @ t_dd))
-    return np.array(out)
-
-
 # Scalar 3-vector helpers for the planar-pair hot path (a few Python float operations are far
 # cheaper than numpy calls on 3-element arrays).
 _Vec = tuple[float, float, float]
@@ -485,17 +443,10 @@ def _lin(*terms: tuple[float, _Vec]) -> _Vec:
 def _planar_pairs(model: Model, q: FloatArray, v: FloatArray | None, need_J: bool
                   ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     """Rows, Jacobian and (v given) exact drift of the engaged planar-curve pairs: the same
-    quantities as :func:`_pair_rows` and :func:`_planar_pair_drift`, computed in one pass with
-    scalar arithmetic."""
+    quantities as :func:`_pair_rows` and the exact drift of the planar rows (curve derivatives up to
+    the third, frame motion at zero acceleration), computed in one pass with scalar arithmetic."""
     recs = model.pair_records
-    frames: list[int] = []
-    for r in recs:
-        frames += [r.frame1, r.frame2]
-    if need_J:
-        p, R, J = model.tree.frame_jacobians(q, frames)
-    else:
-        p, R = model.tree.frame_poses(q, frames)
-        J = None
+    frames, p, R, J = _pair_frame_state(model, q, need_J)
     if v is not None:
         lin, ang, acc, alpha = (a.tolist() for a in model.tree.frame_motion(q, v, frames))
     n = 3 * len(recs)

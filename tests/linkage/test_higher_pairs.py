@@ -30,7 +30,7 @@ def ball_on_plateau(plateau=None, radius=0.05):
     return b.build()
 
 
-def cam_follower():
+def cam_follower(cam_profile=None):
     """Planar cam (quartic profile, input) and pivoted follower (parabolic profile): 1 DOF."""
     b = lk.LinkageBuilder("cam")
     b.add_body("g", ground=True)
@@ -38,7 +38,7 @@ def cam_follower():
     b.add_body("follower", mass=0.3, com=(0.2, 0.05, 0.0), inertia=[1e-3, 1e-3, 1e-3])
     b.add_joint("Rc", "revolute", "g", "cam", origin=(0, 0, 0), axis=(0, 0, 1), input=True)
     b.add_joint("Rf", "revolute", "g", "follower", origin=(0.2, 0.1, 0), axis=(0, 0, 1))
-    b.add_higher_pair("profile", "cam", PolynomialCurve((0.05, 0.1, -2.0, 0.0, -30.0)), "follower",
+    b.add_higher_pair("profile", "cam", cam_profile or PolynomialCurve((0.05, 0.1, -2.0, 0.0, -30.0)), "follower",
                       PolynomialCurve((0.0, 0.0, 3.0), outward=-1),
                       frame2=lk.Pose(lk.spatial.rot_z(np.pi), np.array([0.0, 0.05, 0.0])))
     b.add_element(lk.JointSpring("return", "Rf", (2.0,), (0.3,)))
@@ -163,15 +163,7 @@ def test_a_curve_domain_stops_a_simulation_that_leaves_it():
     assert curve.derivatives(0.02) == PolynomialCurve((0.05, 0.1, -2.0, 0.0, -30.0)).derivatives(0.02)
     # the cam-follower with its cam profile limited to +-30 mm, spun at 20 rad/s: the contact
     # walks off the profile, and the run stops there with its history
-    b = lk.LinkageBuilder("cam_limited")
-    b.add_body("g", ground=True)
-    b.add_body("cam", mass=0.5, inertia=[1e-3, 1e-3, 2e-3])
-    b.add_body("follower", mass=0.3, com=(0.2, 0.05, 0.0), inertia=[1e-3, 1e-3, 1e-3])
-    b.add_joint("Rc", "revolute", "g", "cam", origin=(0, 0, 0), axis=(0, 0, 1), input=True)
-    b.add_joint("Rf", "revolute", "g", "follower", origin=(0.2, 0.1, 0), axis=(0, 0, 1))
-    b.add_higher_pair("profile", "cam", curve, "follower", PolynomialCurve((0.0, 0.0, 3.0), outward=-1),
-                      frame2=lk.Pose(lk.spatial.rot_z(np.pi), np.array([0.0, 0.05, 0.0])))
-    model = b.build().compile()
+    model = cam_follower(curve).compile()
     q0 = lk.close_loops(model).raise_if_failed().q
     J = lk.constraint_jacobian(model, q0)
     null = np.linalg.svd(J)[2][-1]
