@@ -245,7 +245,10 @@ def _pair_rows(model: Model, q: FloatArray, need_J: bool, released: frozenset[st
         k1 = int(hp.surface1.n_params)
         s1 = q[rec.iq:rec.iq + k1]
         s2 = q[rec.iq + k1:rec.iq + 2 * k1]
-        e1, e2 = hp.surface1.evaluate(s1), hp.surface2.evaluate(s2)
+        try:
+            e1, e2 = hp.surface1.evaluate(s1), hp.surface2.evaluate(s2)
+        except SurfaceDomainError as exc:
+            raise SurfaceDomainError(f"higher pair {rec.name!r} ({hp.body1} / {hp.body2}): {exc}") from None
         R1, R2, o1, o2 = R[2 * k], R[2 * k + 1], p[2 * k], p[2 * k + 1]
         P1, P2 = R1 @ e1.r + o1, R2 @ e2.r + o2
         nu1 = R1 @ e1.nu

@@ -41,13 +41,34 @@ def _from_height(f: float, fx: float, fz: float, fxx: float, fxz: float, fzz: fl
     return SurfaceEval(r, dr, ddr, nu, dnu)
 
 
+def _check_domain2(domain: tuple[tuple[float, float], tuple[float, float]] | None, what: str) -> None:
+    if domain is None:
+        return
+    try:
+        (x0, x1), (z0, z1) = ((float(a), float(b)) for a, b in domain)
+    except (TypeError, ValueError):
+        raise ModelError(f"{what} domain must be ((x_min, x_max), (z_min, z_max)), got {domain!r}") from None
+    if not (np.isfinite([x0, x1, z0, z1]).all() and x0 < x1 and z0 < z1):
+        raise ModelError(f"{what} domain must be finite with min < max, got {domain!r}")
+
+
+def _in_domain2(domain: tuple[tuple[float, float], tuple[float, float]] | None, x: float, z: float,
+                what: str) -> None:
+    if domain is not None and not (domain[0][0] <= x <= domain[0][1] and domain[1][0] <= z <= domain[1][1]):
+        raise SurfaceDomainError(f"{what} parameters ({x:.6g}, {z:.6g}) m are outside its domain "
+                                 f"x in [{domain[0][0]:.6g}, {domain[0][1]:.6g}], z in [{domain[1][0]:.6g}, {domain[1][1]:.6g}] m")
+
+
 @dataclass(frozen=True, slots=True)
 class PolynomialSurface:
     """y = sum_ij c_ij x^i z^j [m] in the surface frame (x, z, y in metres); ``coefficients``
-    maps (i, j) to c_ij. The polynomials of seed 000 / seed 004 are of this kind."""
+    maps (i, j) to c_ij. The polynomials of seed 000 / seed 004 are of this kind. ``domain``
+    ((x_min, x_max), (z_min, z_max)) [m], optional: where the polynomial describes the real
+    surface; evaluating outside raises :class:`SurfaceDomainError`."""
 
     coefficients: Mapping[tuple[int, int], float]
     outward: int = 1
+    domain: tuple[tuple[float, float], tuple[float, float]] | None = None
     n_params: int = field(default=2, init=False)
 
     def __post_init__(self) -> None:
@@ -56,6 +77,7 @@ class PolynomialSurface:
         for key, c in self.coefficients.items():
             if len(key) != 2 or min(key) < 0 or not np.isfinite(c):
                 raise ModelError(f"polynomial surface: bad term {key!r}: {c!r}")
+        _check_domain2(self.domain, "polynomial surface")
 
     def height(self, x: float, z: float, dx: int = 0, dz: int = 0) -> float:
         """d^(dx+dz) f / dx^dx dz^dz at (x, z)."""
@@ -74,19 +96,27 @@ class PolynomialSurface:
 
     def evaluate(self, s: FloatArray) -> SurfaceEval:
         x, z = float(s[0]), float(s[1])
+        _in_domain2(self.domain, x, z, "polynomial surface")
         h = self.height
         return _from_height(h(x, z), h(x, z, 1, 0), h(x, z, 0, 1), h(x, z, 2, 0), h(x, z, 1, 1), h(x, z, 0, 2), x, z)
 
 
 @dataclass(frozen=True, slots=True)
 class PlaneSurface:
-    """The plane y = 0 of the surface frame (normal +y, outward by default)."""
+    """The plane y = 0 of the surface frame (normal +y, outward by default); ``domain`` as for
+    :class:`PolynomialSurface` (e.g. the extent of a tibial plateau)."""
 
     outward: int = 1
+    domain: tuple[tuple[float, float], tuple[float, float]] | None = None
     n_params: int = field(default=2, init=False)
 
+    def __post_init__(self) -> None:
+        _check_domain2(self.domain, "plane")
+
     def evaluate(self, s: FloatArray) -> SurfaceEval:
-        return _from_height(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(s[0]), float(s[1]))
+        x, z = float(s[0]), float(s[1])
+        _in_domain2(self.domain, x, z, "plane")
+        return _from_height(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, x, z)
 
 
 @dataclass(frozen=True, slots=True)

@@ -174,3 +174,26 @@ def test_a_curve_domain_stops_a_simulation_that_leaves_it():
     assert 0.0 < res.t[-1] < 0.5 and np.all(np.isfinite(res.q))
     s_cam = res.q[:, model.pair_records[0].iq]
     assert np.all(np.abs(s_cam) <= 0.03)                         # every recorded state is on the profile
+
+
+def test_surface_domains():
+    with pytest.raises(lk.ModelError):
+        PolynomialSurface({(2, 0): 1.0}, domain=((0.1, -0.1), (-0.1, 0.1)))
+    with pytest.raises(lk.ModelError):
+        PlaneSurface(domain=((-0.1, 0.1),))
+    plateau = PolynomialSurface({(0, 0): -0.3, (2, 0): 0.5, (0, 2): 0.3, (1, 1): 0.2, (1, 0): 0.1},
+                                domain=((-0.05, 0.3), (-0.1, 0.1)))
+    free = PolynomialSurface(dict(plateau.coefficients))
+    s = np.array([0.2, 0.05])
+    np.testing.assert_array_equal(plateau.evaluate(s).nu, free.evaluate(s).nu)
+    with pytest.raises(lk.SurfaceDomainError):
+        plateau.evaluate(np.array([0.31, 0.0]))
+    with pytest.raises(lk.SurfaceDomainError):
+        PlaneSurface(domain=((-0.1, 0.1), (-0.1, 0.1))).evaluate(np.array([0.0, 0.2]))
+    # a configuration whose contact point lies off the plateau: the error names the pair
+    model = ball_on_plateau(PolynomialSurface(dict(plateau.coefficients), domain=((-0.05, 0.15), (-0.1, 0.1)))).compile()
+    q = np.array(model.tree.neutral())
+    rec = model.pair_records[0]
+    q[rec.iq + 2] = 0.2                                   # the plateau's x parameter, off its domain
+    with pytest.raises(lk.SurfaceDomainError, match="'contact'"):
+        lk.constraint_residual(model, q)
