@@ -402,6 +402,11 @@ def force_table(forces: KneeForces | None = None, *, title: str | None = None) -
             f"all members: J = j >= 0, K = j + {float(end['K']):.1f}, "  # type: ignore[arg-type]
             f"contacts compressive for j >= {max(h.contact_compressive_from.values()):.1f} lbf",
             f"tension-only removal under the hold: {list(h.removal_sequence)} -> {h.final_status}"]
+        fl = flexible_analysis(stiffness_lbf_per_in=DEFAULT_STIFFNESS_LBF_PER_IN, tension_only=True)
+        extra.append(f"flexible, tension-only ligament springs ({fl.stiffness_lbf_per_in:.0e} lbf/in, no hold): {fl.status}, "
+                     f"slack {list(fl.slack)}; " + ", ".join(f"{k2} {v:.1f}" for k2, v in fl.ligament_force.items())
+                     + ", " + ", ".join(f"{k2} " + ("????" if v is None else f"{v:.1f}") for k2, v in fl.contact_force.items())
+                     + f" lbf; tibia turned {fl.tibia_rotation_deg:.1f} deg")
 
     def fmt(v: float | None) -> str:
         return "     ????" if v is None else f"{v:9.2f}"
