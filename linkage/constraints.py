@@ -377,6 +377,14 @@ def constraints_with_modes(model: Model, q: FloatArray, v: FloatArray | None,
         r_c, J_c, g_c = _evaluate_cuts(model, q, True, v, m_cut)
     else:
         r_c, J_c, g_c = np.zeros(0), np.zeros((0, model.nv)), (np.zeros(0) if v is not None else None)
+    if _all_pairs_planar(model):
+        r_p, J_p, g_pl = _planar_pairs(model, q, v, True, released)
+        assert J_c is not None and J_p is not None
+        gam_pl = None
+        if v is not None:
+            assert g_c is not None and g_pl is not None
+            gam_pl = np.concatenate([g_c, g_pl])
+        return np.concatenate([r_c, r_p]), np.vstack([J_c, J_p]), gam_pl
     r_p, J_p = _pair_rows(model, q, True, released)
     assert J_c is not None and J_p is not None
     gam = None
@@ -443,22 +451,35 @@ def _lin(*terms: tuple[float, _Vec]) -> _Vec:
     return (x, y, z)
 
 
-def _planar_pairs(model: Model, q: FloatArray, v: FloatArray | None, need_J: bool
+def _all_pairs_planar(model: Model) -> bool:
+    """Every higher pair of the model is a planar-curve pair (cached)."""
+    flag = model.cache.get("all_pairs_planar")
+    if flag is None:
+        flag = model.cache["all_pairs_planar"] = all(p.pair.planar for p in model.pair_records)
+    return flag
+
+
+def _planar_pairs(model: Model, q: FloatArray, v: FloatArray | None, need_J: bool,
+                  released: frozenset[str] = frozenset()
                   ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
-    """Rows, Jacobian and (v given) exact drift of the engaged planar-curve pairs: the same
-    quantities as :func:`_pair_rows` and the exact drift of the planar rows (curve derivatives up to
-    the third, frame motion at zero acceleration), computed in one pass with scalar arithmetic."""
+    """Rows, Jacobian and (v given) exact drift of the planar-curve pairs, computed in one pass
+    with scalar arithmetic (curve derivatives up to the third, frame motion at zero acceleration).
+    An engaged pair has the rows of :func:`_pair_rows`: (P1 - P2) . x1, (P1 - P2) . y1, nu1 . t2; a
+    pair in ``released`` (open) those of :func:`_pair_rows_released`: (P1 - P2) . t2, nu1 . t2."""
     recs = model.pair_records
     frames, p, R, J = _pair_frame_state(model, q, need_J)
     if v is not None:
         lin, ang, acc, alpha = (a.tolist() for a in model.tree.frame_motion(q, v, frames))
-    n = 3 * len(recs)
+    n = sum(2 if r.name in released else 3 for r in recs)
     res = np.empty(n)
     jac = np.zeros((n, model.nv)) if need_J else None
     gam = np.empty(n) if v is not None else None
     pl, Rl = p.tolist(), R.transpose(0, 2, 1).tolist()         # Rl[i][k]: column k of R[i]
+    zero3 = (0.0, 0.0, 0.0)
+    row = 0
     for k, rec in enumerate(recs):
         hp = rec.pair
+        is_open = rec.name in released
         i1, i2 = 2 * k, 2 * k + 1
         X1, Y1 = tuple(Rl[i1][0]), tuple(Rl[i1][1])
         X2, Y2 = tuple(Rl[i2][0]), tuple(Rl[i2][1])
@@ -470,34 +491,48 @@ def _planar_pairs(model: Model, q: FloatArray, v: FloatArray | None, need_J: boo
             raise SurfaceDomainError(f"higher pair {rec.name!r} ({hp.body1} / {hp.body2}): {exc}") from None
         rho1, rho2 = _lin((s1, X1), (f, Y1)), _lin((s2, X2), (g, Y2))
         t1, t2 = _lin((1.0, X1), (f1, Y1)), _lin((1.0, X2), (g1, Y2))
+        c2w = _lin((g2, Y2))
         nu = _lin((-f1, X1), (1.0, Y1))
         o1, o2 = pl[i1], pl[i2]
         d = tuple(o1[j] + rho1[j] - o2[j] - rho2[j] for j in range(3))
-        row = 3 * k
-        res[row], res[row + 1], res[row + 2] = _d(d, X1), _d(d, Y1), _d(nu, t2)
+        gap_axes = (t2,) if is_open else (X1, Y1)
+        m_rows = len(gap_axes) + 1
+        for j, a in enumerate(gap_axes):
+            res[row + j] = _d(d, a)
+        res[row + m_rows - 1] = _d(nu, t2)
         if jac is not None:
             assert J is not None
-            C1, C2 = [], []
+            C1: list[tuple[float, ...]] = []
+            C2: list[tuple[float, ...]] = []
             dr1 = tuple(d[j] - rho1[j] for j in range(3))
-            for a in (X1, Y1):
-                C1.append(a + _c(a, dr1))
-                C2.append(tuple(-x for x in a) + _c(a, rho2))
+            if is_open:
+                # d . t2: t2 turns with body 2, so its angular column sees (t2 x d) as well
+                C1.append(t2 + _c(t2, _lin((-1.0, rho1))))
+                C2.append(_lin((-1.0, t2)) + _c(t2, _lin((1.0, rho2), (1.0, d))))
+            else:
+                for a in (X1, Y1):
+                    C1.append(a + _c(a, dr1))
+                    C2.append(tuple(-x for x in a) + _c(a, rho2))
             nt = _c(nu, t2)
-            C1.append((0.0, 0.0, 0.0) + nt)
-            C2.append((0.0, 0.0, 0.0) + tuple(-x for x in nt))
-            jac[row:row + 3] = np.array(C1) @ J[i1] + np.array(C2) @ J[i2]
+            C1.append(zero3 + nt)
+            C2.append(zero3 + tuple(-x for x in nt))
+            jac[row:row + m_rows] = np.array(C1) @ J[i1] + np.array(C2) @ J[i2]
             c1, c2 = rec.iv, rec.iv + 1
-            jac[row, c1] += _d(X1, t1)
-            jac[row + 1, c1] += _d(Y1, t1)
-            jac[row, c2] -= _d(X1, t2)
-            jac[row + 1, c2] -= _d(Y1, t2)
-            jac[row + 2, c1] += -f2 * _d(X1, t2)
-            jac[row + 2, c2] += g2 * _d(Y2, nu)
+            if is_open:
+                jac[row, c1] += _d(t2, t1)
+                jac[row, c2] += -_d(t2, t2) + _d(d, c2w)
+            else:
+                jac[row, c1] += _d(X1, t1)
+                jac[row + 1, c1] += _d(Y1, t1)
+                jac[row, c2] -= _d(X1, t2)
+                jac[row + 1, c2] -= _d(Y1, t2)
+            jac[row + m_rows - 1, c1] += -f2 * _d(X1, t2)
+            jac[row + m_rows - 1, c2] += g2 * _d(Y2, nu)
         if gam is not None:
             assert v is not None
             w1, w2, al1, al2 = ang[i1], ang[i2], alpha[i1], alpha[i2]
             sd1, sd2 = float(v[rec.iv]), float(v[rec.iv + 1])
-            c1w, c2w = _lin((f2, Y1)), _lin((g2, Y2))
+            c1w = _lin((f2, Y1))
             w1r1, w2r2 = _c(w1, rho1), _c(w2, rho2)
             Pd1 = _lin((1.0, lin[i1]), (1.0, w1r1), (sd1, t1))
             Pd2 = _lin((1.0, lin[i2]), (1.0, w2r2), (sd2, t2))
@@ -507,18 +542,22 @@ def _planar_pairs(model: Model, q: FloatArray, v: FloatArray | None, need_J: boo
                         (sd2 * sd2, c2w))
             dd = _lin((1.0, Pd1), (-1.0, Pd2))
             ddd = _lin((1.0, Pdd1), (-1.0, Pdd2))
-            for j, a in enumerate((X1, Y1)):
-                wa = _c(w1, a)
-                gam[row + j] = _d(ddd, a) + 2.0 * _d(dd, wa) + _d(d, _lin((1.0, _c(al1, a)), (1.0, _c(w1, wa))))
+            w2t2 = _c(w2, t2)
+            t_d = _lin((1.0, w2t2), (sd2, c2w))
+            t_dd = _lin((1.0, _c(al2, t2)), (1.0, _c(w2, w2t2)), (2.0 * sd2, _c(w2, c2w)), (sd2 * sd2, _lin((g3, Y2))))
+            if is_open:
+                gam[row] = _d(ddd, t2) + 2.0 * _d(dd, t_d) + _d(d, t_dd)
+            else:
+                for j, a in enumerate((X1, Y1)):
+                    wa = _c(w1, a)
+                    gam[row + j] = _d(ddd, a) + 2.0 * _d(dd, wa) + _d(d, _lin((1.0, _c(al1, a)), (1.0, _c(w1, wa))))
             dnu = _lin((-f2, X1))
             ddnu = _lin((-f3, X1))
             w1nu = _c(w1, nu)
             nu_d = _lin((1.0, w1nu), (sd1, dnu))
             nu_dd = _lin((1.0, _c(al1, nu)), (1.0, _c(w1, w1nu)), (2.0 * sd1, _c(w1, dnu)), (sd1 * sd1, ddnu))
-            w2t2 = _c(w2, t2)
-            t_d = _lin((1.0, w2t2), (sd2, c2w))
-            t_dd = _lin((1.0, _c(al2, t2)), (1.0, _c(w2, w2t2)), (2.0 * sd2, _c(w2, c2w)), (sd2 * sd2, _lin((g3, Y2))))
-            gam[row + 2] = _d(nu_dd, t2) + 2.0 * _d(nu_d, t_d) + _d(nu, t_dd)
+            gam[row + m_rows - 1] = _d(nu_dd, t2) + 2.0 * _d(nu_d, t_d) + _d(nu, t_dd)
+        row += m_rows
     return res, jac, gam
 
 
@@ -532,9 +571,7 @@ def _evaluate(model: Model, q: FloatArray, need_J: bool, v: FloatArray | None
         m_cut = sum(r.type.constraint_rows for r in model.cut_records)
         r_c, J_c, g_c = _evaluate_cuts(model, q, need_J, v, m_cut) if m_cut else (
             np.zeros(0), np.zeros((0, nv)) if need_J else None, np.zeros(0) if v is not None else None)
-        if model.cache.get("all_pairs_planar") is None:
-            model.cache["all_pairs_planar"] = all(p.pair.planar for p in model.pair_records)
-        if model.cache["all_pairs_planar"]:
+        if _all_pairs_planar(model):
             r_p, J_p, g_p = _planar_pairs(model, q, v, need_J)
         else:
             r_p, J_p = _pair_rows(model, q, need_J)

@@ -197,3 +197,24 @@ def test_surface_domains():
     q[rec.iq + 2] = 0.2                                   # the plateau's x parameter, off its domain
     with pytest.raises(lk.SurfaceDomainError, match="'contact'"):
         lk.constraint_residual(model, q)
+
+
+@pytest.mark.parametrize("build", [ball_on_plateau, cam_follower], ids=["surfaces", "planar_curves"])
+def test_open_contact_rows_match_finite_differences(build, rng):
+    """With the pair open (released), its rows keep the contact point the closest-point pair
+    without holding the bodies together; Jacobian and drift (exact for planar curves, by
+    differences for surfaces) against finite differences."""
+    from linkage.constraints import constraints_with_modes
+    model = build().compile()
+    q0 = lk.close_loops(model).raise_if_failed().q
+    rel = frozenset({"contact" if build is ball_on_plateau else "profile"})
+    n_open = model.n_constraints - 1
+    for _ in range(3):
+        q = model.integrate(q0, 0.003 * rng.standard_normal(model.nv))
+        v = rng.standard_normal(model.nv)
+        Phi, J, gamma = constraints_with_modes(model, q, v, rel)
+        assert Phi.size == n_open
+        res = lambda x: constraints_with_modes(model, x, None, rel)[0]     # noqa: E731
+        np.testing.assert_allclose(J, fd_jacobian(res, model, q, h=1e-7), atol=2e-7)
+        np.testing.assert_allclose(gamma, fd_second_along(res, model, q, v, h=5e-5),
+                                   atol=1e-5 * max(1.0, np.abs(gamma).max()))
