@@ -2,8 +2,6 @@
 the coupler about the line of its spherical joints. Velocity analysis from the crank rate."""
 import sys
 
-import numpy as np
-
 import linkage as lk
 from linkage import mechanisms as M
 

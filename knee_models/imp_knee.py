@@ -353,7 +353,6 @@ def held_analysis(deck: Deck | None = None) -> HeldAnalysis:
     # the member with the least preload that keeps J, K >= 0: the end whose removed ligament
     # reaches zero first as the preload is lowered
     min_end = "J=0" if float(a["K"]) >= 0 else "K=0"             # type: ignore[arg-type]
-    base = ends[min_end]
     # parameter p along the family (p = 0: J = 0 end, p = 1: K = 0 end): the J tension at which
     # each contact force reaches zero (above it the contact is compressive when slope J < 0 ...)
     comp_from: dict[str, float] = {}
