@@ -1,9 +1,11 @@
 """Seed 000 Table 3.1 on this machine (run by hand: ``python benchmarks/knee2d.py [--dt S]``).
 
-The 2D knee of knee_models.engin_2d (engin_moeinzadeh_1983 set-up), 100 N rectangular pulse of
-0.05 s from 55 deg, run 0.08 s (the joint stays closed), solved by MDE/EDE x RK4/Euler and Newmark;
-% deviation of the maxima from RK4 + MDE and wall times side by side. Seed: all within 3.4 %,
-1993 times 1:05 to 3:35 per run. Target of issue 7: every run under 0.3 s at dt = 1e-4 s."""
+First the issue-7 target case: the 2D knee of knee_models.engin_2d (engin_moeinzadeh_1983 set-up),
+100 N rectangular pulse of 0.15 s from 55 deg, run 0.15 s (the joint opens and closes once), every
+method; wall time, its ratio to the fastest run of the same invocation and to the 0.3 s target.
+Then Table 3.1: 100 N rectangular pulse of 0.05 s, run 0.08 s (the joint stays closed), solved
+by MDE/EDE x RK4/Euler and Newmark; % deviation of the maxima from RK4 + MDE and wall times side
+by side. Seed: all within 3.4 %, 1993 times 1:05 to 3:35 per run."""
 from __future__ import annotations
 
 import argparse
