@@ -132,7 +132,7 @@ def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse
     p.add_argument("--amplitude", type=float, default=100.0, help="pulse amplitude [N]")
     p.add_argument("--duration", type=float, default=0.05, help="pulse duration [s]")
     p.add_argument("--method", choices=("newmark", "ede", "mde"), default="mde")
-    p.add_argument("--integrator", choices=("euler", "rk4"), default="rk4")
+    p.add_argument("--integrator", choices=("euler", "semi_implicit_euler", "rk4"), default="rk4")
     p.add_argument("--dt", type=float, default=1e-4, help="time step [s]")
     p.add_argument("--t-end", dest="t_end", type=float, default=None, help="run length [s] (default: duration)")
     p.add_argument("--gravity", action="store_true")

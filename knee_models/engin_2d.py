@@ -578,7 +578,7 @@ def pulse_response(setup: LigamentSetup | None = None, *, shape: str = "rectangu
     t_end_s : float, optional
         Length of the run [s] (default: the pulse duration).
     method, integrator : str
-        'newmark' | 'ede' | 'mde' and 'euler' | 'rk4' (see :func:`linkage.simulate`).
+        'newmark' | 'ede' | 'mde' and 'euler' | 'semi_implicit_euler' | 'rk4' (see :func:`linkage.simulate`).
     dt_s : float
         Time step [s] (seed 001: 1e-4).
     start_flexion_deg, mass_kg, inertia_kg_m2, gravity
@@ -751,11 +751,16 @@ def get_setup(name: str) -> LigamentSetup:
 
 
 # ====================================================================== Table 3.1
-TABLE_3_1_RUNS = (("mde", "rk4"), ("mde", "euler"), ("ede", "rk4"), ("ede", "euler"), ("newmark", "-"))
+TABLE_3_1_RUNS = (("mde", "rk4"), ("mde", "euler"), ("mde", "semi_implicit_euler"), ("ede", "rk4"), ("ede", "euler"),
+                  ("ede", "semi_implicit_euler"), ("newmark", "-"))
 #: Seed 000 Table 3.1: % variation of the maxima from RK4 + MDE (contact, ACL, extension) and the
 #: 1993 execution times [min:s] on an IBM PS/2.
 TABLE_3_1_SEED = {("mde", "euler"): (0.1, 0.1, 0.02, "1:05"), ("ede", "rk4"): (0.1, 0.1, 0.5, "3:35"),
                   ("ede", "euler"): (2.5, 2.1, 3.4, "1:06"), ("mde", "rk4"): (0.0, 0.0, 0.0, "3:31")}
+# The seed names its first-order method "Euler" without saying which; its MDE/Euler row (0.1 / 0.1 /
+# 0.02 %) is matched by the semi-implicit (Euler-Cromer) update, not by the explicit one (7.2 / 4.4
+# / 2.0 % at dt = 1e-4), so the seed's numbers are shown beside both.
+TABLE_3_1_SEED.update({(m, "semi_implicit_euler"): TABLE_3_1_SEED[(m, "euler")] for m in ("mde", "ede")})
 
 
 @dataclass(frozen=True, slots=True)

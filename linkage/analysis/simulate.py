@@ -28,12 +28,14 @@ from ._common import column_scale
 FloatArray = NDArray[np.float64]
 
 METHODS = ("newmark", "ede", "mde")
-INTEGRATORS = ("euler", "rk4", "adaptive")
+INTEGRATORS = ("euler", "semi_implicit_euler", "rk4", "adaptive")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SimulationOptions:
-    """method: 'newmark' | 'ede' | 'mde'; integrator (ede, mde): 'euler' | 'rk4' | 'adaptive'.
+    """method: 'newmark' | 'ede' | 'mde'; integrator (ede, mde): 'euler' (explicit: positions with the
+    old velocity) | 'semi_implicit_euler' (symplectic Euler-Cromer: the new velocity first, then the
+    positions with it) | 'rk4' | 'adaptive'.
     baumgarte: (alpha, beta) [1/s] adds 2 alpha Phi' + beta^2 Phi to the closure acceleration
     (ede); projection: project q and v back onto the constraints after each step (ede);
     newmark_beta, newmark_gamma: Newmark parameters (average acceleration 1/4, 1/2);
@@ -315,10 +317,13 @@ def _project(model: Model, q: FloatArray, v: FloatArray, released: frozenset[str
 
 
 def _step_explicit(dyn: _Dynamics, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool,
-                   a1: FloatArray) -> tuple[FloatArray, FloatArray]:
+                   a1: FloatArray, semi_implicit: bool = False) -> tuple[FloatArray, FloatArray]:
     """One explicit step; ``a1`` is the acceleration at (q, v, t) (computed at the end of the
     previous step)."""
     m = dyn.model
+    if semi_implicit:
+        v1 = v + dt * a1
+        return m.integrate(q, dt * v1), v1
     if not rk4:
         return m.integrate(q, dt * v), v + dt * a1
     q2, v2 = m.integrate(q, 0.5 * dt * v), v + 0.5 * dt * a1
@@ -426,13 +431,16 @@ class _Partition:
 
 
 def _step_mde(dyn: _Dynamics, part: _Partition, q: FloatArray, v: FloatArray, t: float, dt: float, rk4: bool,
-              a1: FloatArray) -> tuple[FloatArray, FloatArray]:
+              a1: FloatArray, semi_implicit: bool = False) -> tuple[FloatArray, FloatArray]:
     I = part.I
     rel = dyn.released
     Jq = dyn.jacobian(q)
 
     def complete(dI: FloatArray, vI: FloatArray) -> tuple[FloatArray, FloatArray]:
         return part.complete(q, dI, vI, rel, J_base=Jq)
+    if semi_implicit:
+        vI = v[I] + dt * a1[I]
+        return complete(dt * vI, vI)
     if not rk4:
         return complete(dt * v[I], v[I] + dt * a1[I])
     q2, v2 = complete(0.5 * dt * v[I], v[I] + 0.5 * dt * a1[I])
@@ -603,11 +611,12 @@ def _advance(dyn: _Dynamics, part: _Partition | None, q: FloatArray, v: FloatArr
     if opts.method == "newmark":
         return _step_newmark(dyn, q, v, a, lam, t, h)
     rk4 = opts.integrator == "rk4"
+    semi = opts.integrator == "semi_implicit_euler"
     if opts.method == "mde":
         assert part is not None
-        q1, v1 = _step_mde(dyn, part, q, v, t, h, rk4, a)
+        q1, v1 = _step_mde(dyn, part, q, v, t, h, rk4, a, semi)
     else:
-        q1, v1 = _step_explicit(dyn, q, v, t, h, rk4, a)
+        q1, v1 = _step_explicit(dyn, q, v, t, h, rk4, a, semi)
     a1, lam1 = dyn.accel(q1, v1, t + h, baumgarte=opts.method == "ede")
     return q1, v1, a1, lam1, 0
 

@@ -292,3 +292,18 @@ def test_tumer_1993_pcl_shortens_and_acl_lengthens_on_extension():
     assert r.flexion_deg[0] - r.flexion_deg[k] > 20.0                            # it extended
     change = {n: r.ligament_length_m[n][k] / r.ligament_length_m[n][0] - 1.0 for n in E.LIGAMENT_NAMES}
     assert change["PCL"] < 0 < change["ACL"] and change["MCL"] > 0 and change["LCL"] > 0
+
+
+def test_table_3_1_semi_implicit_euler_is_within_the_seeds_band():
+    # the seed's "Euler" rows (MDE 0.1 / 0.1 / 0.02 %) are matched by the semi-implicit update; the
+    # explicit one is 2-7 % off at this step (benchmarks/knee2d.py)
+    kw = dict(amplitude_N=100.0, duration_s=0.05, t_end_s=0.08, dt_s=2e-4)
+    ref = E.pulse_response(method="mde", integrator="rk4", **kw)
+    for method in ("mde", "ede"):
+        r = E.pulse_response(method=method, integrator="semi_implicit_euler", **kw)
+        assert r.converged, r.message
+        assert abs(r.peak_contact_force_N / ref.peak_contact_force_N - 1.0) < 0.01
+        assert abs(r.peak_ligament_force_N["ACL"] / ref.peak_ligament_force_N["ACL"] - 1.0) < 0.01
+        assert abs(r.max_extension_deg / ref.max_extension_deg - 1.0) < 0.01
+    ex = E.pulse_response(method="mde", integrator="euler", **kw)
+    assert abs(ex.peak_contact_force_N / ref.peak_contact_force_N - 1.0) > 0.03

@@ -52,6 +52,17 @@ def test_the_three_formulations_agree_and_converge_at_their_order():
         observed = np.log2(e1 / e2)
         assert abs(observed - order) < 0.6, (method, integrator, observed)
     assert abs(final_A("newmark", "rk4", 0.001) - A_ref) < 3e-5        # second order: 1.4e-5 rad at 1 ms
+    # semi-implicit (symplectic) Euler: first order too, but without the explicit update's secular
+    # energy gain (mean energy of the second second minus the first, over the swing's kinetic energy)
+    for method in ("ede", "mde"):
+        e1, e2 = (abs(final_A(method, "semi_implicit_euler", dt) - A_ref) for dt in (0.002, 0.001))
+        assert abs(np.log2(e1 / e2) - 1.0) < 0.6, (method, np.log2(e1 / e2))
+    drift = {}
+    for integrator in ("euler", "semi_implicit_euler"):
+        r = lk.simulate(model, q0, None, 2.0, 2e-3, lk.SimulationOptions(method="mde", integrator=integrator))
+        n = len(r.energy_J)
+        drift[integrator] = float((np.mean(r.energy_J[n // 2:]) - np.mean(r.energy_J[:n // 2])) / np.max(r.kinetic_J))
+    assert drift["euler"] > 0.02 and abs(drift["semi_implicit_euler"]) < 0.5 * drift["euler"], drift
     assert abs(final_A("mde", "rk4", 0.005) - final_A("ede", "rk4", 0.005)) < 1e-6
 
 
