@@ -157,7 +157,7 @@ class PinTree:
     def _moving_frames(self, frames: Sequence[int]) -> tuple[list[tuple[int, int]], FloatArray, FloatArray]:
         """Split ``frames`` into those on moving joints [(position, frame)] and the constant world
         poses of those on the universe (positions (n, 3), rotations (n, 3, 3); zero Jacobian)."""
-        key = tuple(int(f) for f in frames)
+        key = frames if type(frames) is tuple else tuple(int(f) for f in frames)   # callers' plans are tuples
         plan = self._frame_plans.get(key)
         if plan is None:
             moving = [(k, f) for k, f in enumerate(key) if int(self.model.frames[f].parentJoint) != 0]

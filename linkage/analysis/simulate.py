@@ -11,6 +11,7 @@ space of Phi_q and (N^T M N) z = N^T (Q - b - M a_p); lambda by least squares.
 """
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
@@ -289,15 +290,18 @@ def contact_normal_forces(model: Model, q: FloatArray, lam: FloatArray, released
             row += n_rows
             continue
         hp = rec.pair
+        if hp.planar:
+            # rows (P1 - P2) . x1, (P1 - P2) . y1: the multipliers are the force on body 1 in its
+            # curve frame, whose outward normal there is (-f', 1) / |.| (no frame pose needed)
+            f1 = hp.surface1.derivatives(float(q[rec.iq]))[1]
+            out[rec.name] = float(hp.surface1.outward * (f1 * lam[row] - lam[row + 1]) / math.sqrt(1.0 + f1 * f1))
+            row += n_rows
+            continue
         k1 = int(hp.surface1.n_params)
         e1 = hp.surface1.evaluate(q[rec.iq:rec.iq + k1])
         _, R = model.tree.frame_poses(q, [rec.frame1])
         n_out1 = hp.surface1.outward * (R[0] @ e1.nu) / np.linalg.norm(e1.nu)
-        if hp.planar:
-            F2 = -(lam[row] * R[0][:, 0] + lam[row + 1] * R[0][:, 1])
-        else:
-            F2 = -lam[row:row + 3]
-        out[rec.name] = float(F2 @ n_out1)
+        out[rec.name] = float(-lam[row:row + 3] @ n_out1)
         row += n_rows
     return out
 
