@@ -155,13 +155,12 @@ class _Evaluation:
     """What one acceleration evaluation computed at (q, v, t) in a contact mode; reused by the
     recorder and the event checks when they ask about the same state (same array objects)."""
 
-    __slots__ = ("q", "v", "t", "released", "M", "potential", "Phi", "J", "lam", "contact")
+    __slots__ = ("q", "v", "t", "released", "M", "potential", "Phi", "J", "lam")
 
     def __init__(self, q: FloatArray, v: FloatArray, t: float, released: frozenset[str], M: FloatArray,
                  potential: float, Phi: FloatArray, J: FloatArray, lam: FloatArray) -> None:
         self.q, self.v, self.t, self.released = q, v, t, released
         self.M, self.potential, self.Phi, self.J, self.lam = M, potential, Phi, J, lam
-        self.contact: dict[str, float] | None = None
 
 
 class _Dynamics:
