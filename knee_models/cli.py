@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from linkage.compiled_fns.backend import add_backend_option, backend_fields
 from linkage.clitools import emit_json
 
 from . import engin_2d, imp_knee, patella_2d
@@ -146,7 +147,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 def _pulse_response(args: argparse.Namespace) -> engin_2d.PulseResponse:
     return engin_2d.pulse_response(engin_2d.get_setup(args.setup), shape=args.shape, amplitude_N=args.amplitude,
                                    duration_s=args.duration, t_end_s=args.t_end, method=args.method,
-                                   integrator=args.integrator, dt_s=args.dt, gravity=args.gravity)
+                                   integrator=args.integrator, dt_s=args.dt, gravity=args.gravity,
+                                   backend=getattr(args, "backend", "auto"))
 
 
 def pulse_document(args: argparse.Namespace) -> dict[str, Any]:
@@ -174,6 +176,7 @@ def impact_document(args: argparse.Namespace) -> dict[str, Any]:
 def cmd_pulse(args: argparse.Namespace) -> int:
     resp = _pulse_response(args)
     doc: dict[str, Any] = resp.as_dict()
+    doc.update(backend_fields(resp.simulation))
     if args.plot:
         engin_2d.plot_pulse(resp, args.plot)
     if getattr(args, "html", None):
@@ -207,8 +210,9 @@ def kick_document(args: argparse.Namespace) -> dict[str, Any]:
     """The JSON document of ``knee kick`` (peaks; the series with ``--series``)."""
     lig = None if args.ligaments == "all-slack" else engin_2d.get_setup(args.ligaments)
     r = patella_2d.kick(amplitude_N=args.amplitude, duration_s=args.duration, t_end_s=args.t_end, dt_s=args.dt,
-                        gravity=args.gravity, ligaments=lig)
+                        gravity=args.gravity, ligaments=lig, backend=getattr(args, "backend", "auto"))
     doc: dict[str, Any] = dict(r.summary())
+    doc.update(backend_fields(r.simulation))
     if args.series:
         doc.update(t_s=r.t_s, flexion_deg=r.flexion_deg, tibiofemoral_force_N=r.tibiofemoral_force_N,
                    patellofemoral_force_N=r.patellofemoral_force_N, quadriceps_force_N=r.quadriceps_force_N,
@@ -269,6 +273,7 @@ def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse
     p.add_argument("--gravity", action="store_true")
     p.add_argument("--plot", default=None, help="write a figure of the response to this file")
     p.add_argument("--html", default=None, metavar="FILE", help="write a page of the knee in motion (linkage.view)")
+    add_backend_option(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_pulse)
     q = knee_subparsers.add_parser("impact", help="2D knee: classical (and finite-duration) impact")
@@ -291,6 +296,7 @@ def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse
     k.add_argument("--series", action="store_true", help="include the time series in the JSON")
     k.add_argument("--plot", default=None, help="write a figure to this file")
     k.add_argument("--html", default=None, metavar="FILE", help="write a page of the knee in motion (linkage.view)")
+    add_backend_option(k)
     k.add_argument("--json", action="store_true")
     k.set_defaults(func=cmd_kick)
     f = knee_subparsers.add_parser("figures", help="2D knee: write the figures")

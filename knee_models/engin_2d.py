@@ -552,7 +552,7 @@ def pulse_response(setup: LigamentSetup | None = None, *, shape: str = "rectangu
                    duration_s: float = 0.15, t_end_s: float | None = None, method: str = "mde",
                    integrator: str = "rk4", dt_s: float = 1e-4, start_flexion_deg: float = 55.0,
                    mass_kg: float = 4.0, inertia_kg_m2: float = 0.1, gravity: bool = False,
-                   restitution: float = 0.0, output_every: int = 1) -> PulseResponse:
+                   restitution: float = 0.0, output_every: int = 1, backend: str = "auto") -> PulseResponse:
     """Response to an external pulse through the tibial mass centre, perpendicular to the tibial
     long axis, pushing anteriorly (it extends the knee), from rest at ``start_flexion_deg``
     (seed 000 section 3.3, seed 001 Figs 5-9).
@@ -599,7 +599,7 @@ def pulse_response(setup: LigamentSetup | None = None, *, shape: str = "rectangu
     t_end = duration_s if t_end_s is None else t_end_s
     opts = dataclasses.replace(simulation_options(method, integrator, restitution=restitution),
                                output_every=int(output_every))
-    res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts)
+    res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts, backend=backend)
     return response_from_result(knee, res, shape=shape, amplitude_N=amplitude_N, duration_s=duration_s, dt_s=dt_s,
                                 t_end_s=t_end)
 

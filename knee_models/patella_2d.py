@@ -486,7 +486,7 @@ def _lowpass_peak(t: FloatArray, y: FloatArray, cutoff_hz: float) -> float:
 def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DURATION_S, t_end_s: float | None = None,
          dt_s: float = 1e-4, method: str = "mde", integrator: str = "rk4", start_flexion_deg: float = 55.0,
          geometry: PatellaGeometry = PATELLA_GEOMETRY, gravity: bool = False,
-         ligaments: E.LigamentSetup | None = E.ENGIN_TUMER_1993) -> KickResult:
+         ligaments: E.LigamentSetup | None = E.ENGIN_TUMER_1993, backend: str = "auto") -> KickResult:
     """Seed 000 section 3.5 kicking run: quadriceps exp-sine pulse ``amplitude_N`` [N] of
     ``duration_s`` [s] from rest at ``start_flexion_deg`` [deg]; run ``t_end_s`` (default the
     pulse). Both contacts unilateral. ``ligaments``: see :func:`build_three_body_knee`. See
@@ -504,7 +504,7 @@ def kick(*, amplitude_N: float = KICK_QUADRICEPS_N, duration_s: float = KICK_DUR
                                  gravity=gravity, ligaments=ligaments)
     opts = lk.SimulationOptions(method=method, integrator=integrator, unilateral=(TF_PAIR, PF_PAIR), restitution=0.0)
     t_end = duration_s if t_end_s is None else t_end_s
-    res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts)
+    res = lk.simulate(knee.model, knee.q0, None, t_end, dt_s, opts, backend=backend)
     model = res.model if res.model is not None else knee.model
     names = lk.coordinate_names(model)
     i_th = names.index(E.THETA)

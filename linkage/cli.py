@@ -36,6 +36,7 @@ import numpy as np
 
 from .analysis import MobilityOptions, close_loops, mobility, sweep
 from .clitools import Progress, add_json_option, add_quiet_option, dumps_json, emit_json
+from .compiled_fns.backend import add_backend_option, backend_fields
 from .compiled import Model, compile_linkage
 from .exceptions import ModelError
 
@@ -113,7 +114,7 @@ def cmd_position(args: argparse.Namespace) -> int:
         n = int(np.floor((stop - start) / step + 1e-9)) + 1
         vals_deck = start + step * np.arange(n)
         values = np.array([from_deck_units(model, joint, [v], unit)[0] for v in vals_deck])
-        res = sweep(model, joint, values.tolist(), fixed_inputs=fixed)
+        res = sweep(model, joint, values.tolist(), fixed_inputs=fixed, backend=getattr(args, "backend", "auto"))
         series = res.joints
         doc = {
             "status": res.status.value, "iterations": res.iterations.tolist(),
@@ -122,7 +123,7 @@ def cmd_position(args: argparse.Namespace) -> int:
             "values": [to_deck_units(model, joint, np.array([v]), unit)[0] for v in res.values],
             "joints": {name: [to_deck_units(model, name, row, unit) for row in arr] for name, arr in series.items()},
             "stopped_at": None if res.stopped_at is None else to_deck_units(model, joint, np.array([res.stopped_at]), unit)[0],
-            "reason": res.reason, "wall_time_s": res.wall_time_s,
+            "reason": res.reason, **backend_fields(res),
         }
         ok = res.completed
         if not args.json:
@@ -132,10 +133,10 @@ def cmd_position(args: argparse.Namespace) -> int:
             for k in range(len(res.values)):
                 print("  ".join(f"{to_deck_units(model, n, series[n][k], unit)[0]:12.5f}" for n in names))
     else:
-        res1 = close_loops(model, inputs=fixed)
+        res1 = close_loops(model, inputs=fixed, backend=getattr(args, "backend", "auto"))
         doc = {"status": res1.status.value, "iterations": res1.iterations, "residual": res1.residual_norm,
                "worst_loop": res1.worst_loop, "message": res1.message,
-               "joints": _joints_document(model, res1.joints, unit)}
+               "joints": _joints_document(model, res1.joints, unit), **backend_fields(res1)}
         ok = res1.converged
         if not args.json:
             print(f"closure {res1.status.value} in {res1.iterations} iterations, residual {res1.residual_norm:.2e}")
@@ -257,8 +258,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     opts = SimulationOptions(method=args.method, integrator=args.integrator, output_every=every)
     n_steps = int(np.ceil(t_end / dt - 1e-9))
     with Progress("simulate", "steps", n_steps, quiet=args.quiet or n_steps < 200) as progress:
-        res = simulate(model, q0, v0, t_end, dt, opts, progress=progress)
+        res = simulate(model, q0, v0, t_end, dt, opts, progress=progress, backend=getattr(args, "backend", "auto"))
     doc = dynamics_document(deck, model, res)
+    doc.update(backend_fields(res))
     doc.update({"deck": str(args.deck), "t_end_s": float(t_end), "dt_s": float(dt), "output_every": every,
                 "initial_conditions": _ic_document(deck, ics), "notes": list(notes)})
     if args.csv:
@@ -389,6 +391,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="hold a joint (degrees / deck length units; several values comma-separated)")
     p.add_argument("--sweep", nargs=4, metavar=("JOINT", "START", "STOP", "STEP"),
                    help="sweep a one-variable joint from START to STOP by STEP (degrees / deck units)")
+    add_backend_option(p)
     p.set_defaults(func=cmd_position)
     p = sub.add_parser("run", help="do what the deck's own statements ask (EXECUTE, PRINT, LIST)")
     _common(p)
@@ -428,5 +431,6 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--output-every", type=int, default=None, metavar="N",
                    help="keep every N-th step (default: DATA TIME dtprint / dt, else 1)")
     p.add_argument("--csv", metavar="FILE", help="write the time history, one row per output time")
+    add_backend_option(p)
     add_quiet_option(p)
     p.set_defaults(func=cmd_simulate)

@@ -16,8 +16,10 @@ Results record ``backend`` as ``"python"``, ``"compiled-vm"`` or ``"compiled-c"`
 """
 from __future__ import annotations
 
+import argparse
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 from ..compiled import Model
 from ..exceptions import SolverNotFoundError, UnsupportedModelError
@@ -85,4 +87,20 @@ def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = Fal
     return Backend("compiled-vm", "vm")
 
 
-__all__ = ["BACKENDS", "Backend", "BackendWarning", "resolve_backend"]
+def add_backend_option(parser: "argparse.ArgumentParser") -> None:
+    """``--backend {auto,python,compiled,compiled-c}`` of a command-line analysis."""
+    parser.add_argument("--backend", choices=BACKENDS, default="auto",
+                        help="numerics: auto (compiled where supported, else python), python, compiled "
+                             "(SX virtual machine) or compiled-c (generated C, cached)")
+
+
+def backend_fields(result: Any) -> dict[str, Any]:
+    """The ``backend``, ``build_time_s``, ``wall_time_s`` (the analysis alone) and
+    ``backend_message`` of a result, for a JSON document."""
+    return {"backend": getattr(result, "backend", "python"),
+            "build_time_s": float(getattr(result, "build_time_s", 0.0)),
+            "wall_time_s": float(getattr(result, "wall_time_s", 0.0)),
+            "backend_message": getattr(result, "backend_message", "")}
+
+
+__all__ = ["BACKENDS", "Backend", "BackendWarning", "resolve_backend", "add_backend_option", "backend_fields"]

@@ -51,3 +51,16 @@ def test_knee_pulse_events_and_motion_agree_on_both_backends(method, pulse_knee)
         for name in E.LIGAMENT_NAMES:
             assert cp.element_forces[name][k] == pytest.approx(float(states[name].force), rel=1e-12, abs=1e-12)
             assert cp.element_lengths[name][k] == pytest.approx(float(states[name].length), rel=1e-13)
+
+
+def test_knee_cli_reports_the_backend_and_the_times(capsys):
+    import json
+
+    from arthrolab.cli import main
+    for argv in (["knee", "pulse", "--dt", "1e-3", "--duration", "0.02"],
+                 ["knee", "kick", "--dt", "2e-4", "--duration", "0.02", "--ligaments", "all-slack"]):
+        for be in ("python", "compiled"):
+            assert main(argv + ["--backend", be, "--json"]) == 0
+            doc = json.loads(capsys.readouterr().out)
+            assert doc["backend"] == ("python" if be == "python" else "compiled-vm")
+            assert doc["build_time_s"] >= 0.0 and doc["wall_time_s"] > 0.0 and doc["status"] == "converged"

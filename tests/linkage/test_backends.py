@@ -217,3 +217,29 @@ def test_generated_c_is_built_once_into_the_cache_directory(tmp_path, monkeypatc
     loaded, _, cached_again = compile_function(fn)
     assert not cached_first and cached_again
     np.testing.assert_allclose(np.array(loaded([0.3, 0.4])).ravel(), np.sin([0.3, 0.4]) * 0.3, rtol=1e-15)
+
+
+def test_cli_json_reports_the_backend_and_the_times(capsys):
+    """``simulate`` and ``position --sweep`` accept --backend and report backend, build_time_s and
+    wall_time_s (the analysis alone); both backends give the same document otherwise."""
+    import json
+    from pathlib import Path
+
+    from arthrolab.cli import main
+    root = Path(__file__).resolve().parents[2]
+    docs = {}
+    for be in ("python", "compiled"):
+        rc = main(["simulate", str(root / "examples" / "decks" / "pendulum_dynamics.imp"), "--t-end", "0.1",
+                   "--backend", be, "--json", "--quiet"])
+        sim = json.loads(capsys.readouterr().out)
+        rc2 = main(["position", str(root / "examples" / "decks" / "fourbar.imp"), "--sweep", "JA", "0", "90", "15",
+                    "--backend", be, "--json"])
+        sw = json.loads(capsys.readouterr().out)
+        assert rc == rc2 == 0
+        for doc in (sim, sw):
+            assert doc["backend"] == ("python" if be == "python" else "compiled-vm")
+            assert doc["build_time_s"] >= 0.0 and doc["wall_time_s"] > 0.0
+        docs[be] = (sim, sw)
+    for a, b in zip(docs["python"], docs["compiled"]):
+        for name, series in a["joints"].items():
+            assert _rel(b["joints"][name], series) < 1e-10
