@@ -300,6 +300,22 @@ def evaluate_loads(model: Model, q: FloatArray, v: FloatArray | None = None, *,
     return LoadEvaluation(Q, float(V), states, bw or {}, jw, conservative, dissipative)
 
 
+def loads_are_conservative(model: Model, elements: Sequence[Any] | None = None) -> bool:
+    """Whether every load of ``elements`` (default: the linkage's) derives from the potential of
+    :func:`evaluate_loads` (its ``conservative`` flag, which depends on the kinds of element only,
+    never on the state): False with a follower force (PointForce ``along``), a BodyTorque, a
+    time-dependent load, or a JointForce on a joint whose variables are not tree coordinates."""
+    elems = model.linkage.elements if elements is None else elements
+    for e in elems:
+        if isinstance(e, PointForce) and e.along is not None:
+            return False
+        if isinstance(e, (BodyTorque, TimeForce, TimeTorque, TimeJointForce)):
+            return False
+        if isinstance(e, JointForce) and not model.record(e.joint).linear_in_q:
+            return False
+    return True
+
+
 def _points_of(e: Any) -> list[str]:
     if isinstance(e, (PointSpring, Ligament, PointDamper)):
         return [e.point_a, e.point_b]
@@ -312,4 +328,4 @@ def _points_of(e: Any) -> list[str]:
     return []
 
 
-__all__ = ["ElementState", "LoadEvaluation", "evaluate_loads", "joint_dual_wrench"]
+__all__ = ["ElementState", "LoadEvaluation", "evaluate_loads", "joint_dual_wrench", "loads_are_conservative"]

@@ -15,7 +15,7 @@ from ..compiled_fns.backend import resolve_backend
 from ..constraints import joint_values, joint_variable_rows, residual_and_jacobian
 from ..compiled_fns.support import unsupported_reason
 from ..exceptions import SurfaceDomainError, UnsupportedModelError
-from ..loads import ElementState, evaluate_loads
+from ..loads import ElementState, evaluate_loads, loads_are_conservative
 from ..results import SolverStatus, StatusMixin, freeze_arrays
 from ._common import column_scale, normalise_inputs
 from .position import ClosureOptions, close_loops
@@ -222,6 +222,25 @@ class _CompiledTerms:
         return _State(q, out[0].copy(), float(out[1][0]), out[2].copy(), out[3].copy(), out[4].copy())
 
 
+def _closer(model: Model, names: list[str], targets: FloatArray, opts: ClosureOptions, data: Data,
+            execution: str | None, costs: Any) -> Any:
+    """q -> (closed q, converged) with the inputs held (the Newton of :func:`close_loops`, without
+    building its result)."""
+    from .position import _compiled_closure, _newton_compiled, _newton_full
+    if execution is None:
+        def close_python(q: FloatArray) -> tuple[FloatArray, bool]:
+            q1, status, *_ = _newton_full(model, q, names, targets, opts, data)
+            return q1, status is SolverStatus.CONVERGED
+        return close_python
+    step = _compiled_closure(data, names, targets, execution, costs)
+
+    def close_compiled(q: FloatArray) -> tuple[FloatArray, bool]:
+        # a trial step is no neighbour: step by step (the one-call solve would often be redone)
+        q1, status, *_ = _newton_compiled(model, q, names, targets, opts, data, step, one_call=False)
+        return q1, status is SolverStatus.CONVERGED
+    return close_compiled
+
+
 def _basis(model: Model, J: FloatArray, D: FloatArray) -> FloatArray:
     """Admissible motions (nv, f) of the rows [Phi_q; D], orthonormal in unit-free coordinates."""
     A = np.vstack([J, D])
@@ -274,22 +293,24 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     costs = BuildCosts()
     t_start = time.perf_counter()
     closure_backend = "python" if be.execution is None else ("compiled-c" if be.execution == "c" else "compiled")
-    start = close_loops(model, q0, held, opts.closure, data=data, backend=closure_backend)
-    costs.build_s += start.build_time_s
-    if not start.converged:
+    close = _closer(model, names, targets, opts.closure, data, be.execution, costs)
+    q_start = model.check_configuration(model.design_q if q0 is None else q0, "q0")
+    q_closed, closed = close(np.array(q_start))
+    if not closed:
+        # the public closure, for its diagnosis of the loop that would not close
+        start = close_loops(model, q0, held, opts.closure, data=data, backend=closure_backend)
         return EquilibriumResult(start.q, start.status, 0, np.inf, np.zeros((0, 0)), np.zeros((model.nv, 0)),
                                  np.zeros(0), "unknown", np.nan, (), f"initial closure failed: {start.message}", model,
                                  be.name, costs.total_s, time.perf_counter() - t_start - costs.total_s, be.message)
     terms: _PythonTerms | _CompiledTerms = (_CompiledTerms(model, names, data, be.execution, costs, elements)
                                             if be.execution is not None else _PythonTerms(model, names, data, elements))
-    q = start.q
+    q = q_closed
     col_s = column_scale(model)
     radius = opts.trust_radius
     it = 0
     status = SolverStatus.MAX_ITER
     msg = ""
-    first = evaluate_loads(model, q, elements=elements, wrenches=False, data=data)
-    conservative = first.conservative                 # a property of the element types, not of q
+    conservative = loads_are_conservative(model, elements)       # the kinds of element decide
     state = terms(q)
     force_scale = max(1.0, float(np.max(np.abs(state.Q))))
     # exact (traced) stiffness at every iteration where the tracer covers the elements
@@ -335,10 +356,8 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             step_len = float(np.linalg.norm(N @ y / col_s))
             y_try = y * min(1.0, radius / step_len) if step_len > 0 else y
             try:
-                trial: Any = close_loops(model, model.integrate(q, N @ y_try), held, opts.closure, data=data,
-                                         backend=closure_backend)
-                costs.build_s += trial.build_time_s
-                st = terms(trial.q) if trial.converged else None
+                q_trial, closed = close(model.integrate(q, N @ y_try))
+                st = terms(q_trial) if closed else None
             except SurfaceDomainError:
                 st = None               # the step carried a contact off its surface: a shorter one
             if st is not None:
@@ -348,7 +367,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
                     Nt = _basis(model, st.J, st.D)
                     better = float(np.max(np.abs(Nt.T @ st.Q))) < gnorm
                 if better:
-                    q, state = trial.q, st
+                    q, state = q_trial, st
                     accepted = True
                     full_step = step_len <= radius
                     K_prev, N_prev, g_prev = (K, N, gnorm) if full_step else (None, None, np.inf)

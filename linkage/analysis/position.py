@@ -61,7 +61,7 @@ class ClosureResult(StatusMixin):
     backend_message: str = ""
 
     def __post_init__(self) -> None:
-        freeze_arrays(self)
+        freeze_arrays(self, "q", "residual", "inputs")
 
     @property
     def joints(self) -> dict[str, FloatArray]:
@@ -135,14 +135,30 @@ def _newton_full(model: Model, q: FloatArray, names: list[str], targets: FloatAr
 
 
 class _CompiledClosure:
-    """The compiled Gauss-Newton step of one set of inputs (linkage.compiled_fns), bound to a
-    Data: ``__call__(q)`` returns (F [SI], unit-free norm, q (+) dx, domain margin)."""
+    """The compiled closure of one set of inputs (linkage.compiled_fns), bound to a Data:
+    ``__call__(q)`` is one Gauss-Newton step (F [SI], unit-free norm, q (+) dx, domain margin);
+    :meth:`solve` takes three steps in one call."""
 
     def __init__(self, data: Data, names: list[str], targets: FloatArray, execution: str, costs: Any) -> None:
-        from ..compiled_fns.functions import closure_newton
+        from ..compiled_fns.functions import closure_newton, closure_solve
         from ..compiled_fns.runtime import bound
         self.fn = bound(data, *closure_newton(names), execution=execution, costs=costs)
         self.fn.args[1][:] = targets
+        self.solver = bound(data, *closure_solve(names), execution=execution, costs=costs)
+        self.solver.args[1][:] = targets
+
+    def solve(self, q: FloatArray, tol: float) -> tuple[FloatArray, FloatArray, float, int] | None:
+        """(q, F, norm, iterations) after three compiled Gauss-Newton steps from q, or None when
+        they did not converge within ``tol`` with every step descending (or met a surface's
+        domain edge, or a refused solve)."""
+        fn = self.solver
+        fn.args[0][:] = q
+        fn.args[2][0] = tol
+        fn.run()
+        out = fn.out
+        if out[2][0] <= tol and out[4][0] > 0.5 and out[5][0] >= 0.0:
+            return out[0].copy(), out[1].copy(), float(out[2][0]), int(out[3][0])
+        return None
 
     def __call__(self, q: FloatArray) -> tuple[FloatArray, float, FloatArray, float]:
         fn = self.fn
@@ -152,14 +168,35 @@ class _CompiledClosure:
         return out[0].copy(), float(out[1][0]), out[3].copy(), float(out[4][0])
 
 
+def _compiled_closure(data: Data, names: list[str], targets: FloatArray, execution: str, costs: Any
+                      ) -> _CompiledClosure:
+    """The :class:`_CompiledClosure` of ``names`` bound to ``data`` (kept in the Data), aimed at
+    ``targets``."""
+    key = ("closure", tuple(names), execution)
+    hit = data.buffers.get(key)
+    if hit is None:
+        hit = data.buffers[key] = _CompiledClosure(data, names, targets, execution, costs)
+    else:
+        hit.fn.args[1][:] = targets
+        hit.solver.args[1][:] = targets
+    return hit
+
+
 def _newton_compiled(model: Model, q: FloatArray, names: list[str], targets: FloatArray, opts: ClosureOptions,
-                     data: Data, step: _CompiledClosure) -> tuple[FloatArray, SolverStatus, int, float, str,
-                                                                  tuple[FloatArray, FloatArray | None]]:
+                     data: Data, step: _CompiledClosure, one_call: bool = True
+                     ) -> tuple[FloatArray, SolverStatus, int, float, str, tuple[FloatArray, FloatArray | None]]:
     """:func:`_newton_full` with compiled full Gauss-Newton steps; the first step that a full step
     does not improve (line search, Levenberg-Marquardt, a contact leaving its surface) continues
     on the Python path from there. Once converged, one more full step is taken if it lowers the
     residual (the compiled step uses an independent subset of the rows, so its iterates differ
-    from the Python path's at the level of the tolerance; the polish brings both to round-off)."""
+    from the Python path's at the level of the tolerance; the polish brings both to round-off).
+    With ``one_call``, first of all three steps in one compiled call: enough from a neighbouring
+    configuration."""
+    if one_call and opts.max_iter >= 3:
+        solved = step.solve(q, opts.tol)
+        if solved is not None:
+            q_s, F_s, norm_s, it_s = solved
+            return q_s, SolverStatus.CONVERGED, it_s, norm_s, "converged", (F_s, None)
     F, norm, q_next, margin = step(q)
     it = 0
     while margin >= 0.0 and norm > opts.tol:
@@ -220,7 +257,7 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     costs = BuildCosts()
     t0 = time.perf_counter()
     if be.execution is not None:
-        step = _CompiledClosure(data, names, targets, be.execution, costs)
+        step = _compiled_closure(data, names, targets, be.execution, costs)
         q, status, it, norm, msg, (F, _) = _newton_compiled(model, np.array(q), names, targets, opts, data, step)
     else:
         q, status, it, norm, msg, (F, _) = _newton_full(model, np.array(q), names, targets, opts, data)
@@ -234,7 +271,12 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     if status is not SolverStatus.CONVERGED:
         msg = (f"closure of {model.name!r} failed ({status.value}): {msg}; residual {norm:.3e} "
                f"(unit-free), largest in the loop cut at joint {worst!r}")
-    held = dict(zip(names, np.split(targets, np.cumsum([model.record(n).type.dof for n in names])[:-1])))
+    held: dict[str, FloatArray] = {}
+    k = 0
+    for n in names:
+        dof = model.record(n).type.dof
+        held[n] = targets[k:k + dof]
+        k += dof
     return ClosureResult(q, status, it, r, norm, held, worst, msg, model, be.name, costs.total_s, wall, be.message)
 
 
@@ -337,7 +379,7 @@ def sweep(model: Model, joint: str, values: "ArrayLike", q0: FloatArray | None =
     if be.execution is not None:
         from ..compiled_fns.functions import sweep_step
         from ..compiled_fns.runtime import bound
-        newton = _CompiledClosure(data, names, targets, be.execution, costs)
+        newton = _compiled_closure(data, names, targets, be.execution, costs)
         q, st, it, nrm, msg, (Fs, JFs_opt) = _newton_compiled(model, np.array(q_start), names, targets, opts,
                                                                data, newton)
         compiled_step = bound(data, *sweep_step(names), execution=be.execution, costs=costs)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time as _time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,6 +36,9 @@ from ..forces import Ligament, PointDamper, PointSpring
 from ..loads import evaluate_loads
 from ..results import SolverStatus, StatusMixin, freeze_arrays
 from ._common import column_scale
+
+if TYPE_CHECKING:
+    from ..compiled_fns.runtime import BoundFunction, BuildCosts, Builder
 
 FloatArray = NDArray[np.float64]
 
@@ -332,7 +335,8 @@ class _CompiledDynamics(_Dynamics):
     #: largest relative residual of a compiled linear solve that is accepted
     SOLVE_TOL = 1e-8
 
-    def __init__(self, model: Model, opts: SimulationOptions, data: Data, execution: str, costs: object) -> None:
+    def __init__(self, model: Model, opts: SimulationOptions, data: Data, execution: str,
+                 costs: BuildCosts | None) -> None:
         from ..compiled_fns import functions as fns
         from ..compiled_fns.runtime import FUNCTION_CACHE
         super().__init__(model, opts, data)
@@ -340,7 +344,7 @@ class _CompiledDynamics(_Dynamics):
         self._fns = fns
         self.execution = execution
         self.costs = costs
-        self.cm = FUNCTION_CACHE.get(model, costs)      # type: ignore[arg-type]
+        self.cm = FUNCTION_CACHE.get(model, costs)
         self.layout = fns.record_layout(self.cm)
         self._p = np.zeros(2)
         if opts.baumgarte is not None:
@@ -351,17 +355,20 @@ class _CompiledDynamics(_Dynamics):
         self._memo: list[list[Any]] = []
         self._pair_names = [p.name for p in model.pair_records]
         self._mode_key: tuple[str, ...] = ()
-        self._steps: dict[object, object] = {}          # bound step functions of this run, by mode (and partition)
+        #: bound step functions of this run, by mode (and partition); False: that partition steps in Python
+        self._steps: dict[object, BoundFunction | bool] = {}
+        #: Newmark plans by mode: (selected closure rows, iteration, finish, number of closure rows)
+        self._newmark_plans: dict[tuple[str, ...], tuple[NDArray[np.int64], BoundFunction, BoundFunction, int]] = {}
         self.fallback_steps = 0
 
     # ------------------------------------------------------------------ plumbing
     def _mode(self) -> tuple[str, ...]:
         return self._mode_key
 
-    def _bound(self, spec: tuple[object, object]) -> "object":
+    def _bound(self, spec: tuple[Any, Builder]) -> BoundFunction:
         from ..compiled_fns.runtime import bound
         key, builder = spec
-        return bound(self.data, key, builder, self.execution, self.costs)  # type: ignore[arg-type]
+        return bound(self.data, key, builder, self.execution, self.costs)
 
     def _remember(self, q: FloatArray, lam: FloatArray | None, rec: FloatArray, kappa: float = 1.0) -> None:
         self._memo = [[q, lam, rec, kappa, None, None]] + self._memo[:3]
@@ -383,7 +390,7 @@ class _CompiledDynamics(_Dynamics):
         if hit is not None:
             return hit[2]  # type: ignore[no-any-return]
         fn = self._bound(self._fns.record_function(self._mode()))
-        out = fn(q, v, lam, t)                    # type: ignore[operator]
+        out = fn(q, v, lam, t)
         rec: FloatArray = out[0].copy()
         self._remember(q, lam, rec)
         return rec
@@ -399,7 +406,7 @@ class _CompiledDynamics(_Dynamics):
               ) -> tuple[FloatArray, FloatArray]:
         self.evaluations += 1
         fn = self._bound(self._fns.accel(self._mode(), (q, v, t)))
-        out = fn(q, v, t, self._p if baumgarte else self._no_p)   # type: ignore[operator]
+        out = fn(q, v, t, self._p if baumgarte else self._no_p)
         if not out[3][0] <= self.SOLVE_TOL:                       # (also NaN)
             return super().accel(q, v, t, baumgarte)
         a, lam, rec = out[0].copy(), out[1].copy(), out[2].copy()
@@ -407,7 +414,8 @@ class _CompiledDynamics(_Dynamics):
         self._remember(q, lam, rec)
         return a, lam
 
-    def _step_function(self, part: "_Partition | None", sample: tuple[FloatArray, FloatArray, float]) -> object:
+    def _step_function(self, part: "_Partition | None", sample: tuple[FloatArray, FloatArray, float]
+                       ) -> BoundFunction | None:
         opts = self.opts
         key = (self._mode_key, id(part.D) if part is not None else None)
         fn = self._steps.get(key)
@@ -421,9 +429,9 @@ class _CompiledDynamics(_Dynamics):
                     fn = False                     # this partition steps on the Python path
             else:
                 fn = self._bound(self._fns.explicit_step(self._mode_key, opts.integrator, sample))
-                fn.args[5][:] = self._p                                  # type: ignore[attr-defined]
+                fn.args[5][:] = self._p
             self._steps[key] = fn
-        return fn
+        return None if isinstance(fn, bool) else fn
 
     def advance(self, part: "_Partition | None", q: FloatArray, v: FloatArray, a: FloatArray, lam: FloatArray,
                 t: float, h: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
@@ -433,16 +441,16 @@ class _CompiledDynamics(_Dynamics):
         if opts.integrator == "adaptive":
             return super().advance(part, q, v, a, lam, t, h)
         fn = self._step_function(part, (q, v, t))
-        if fn is False:
+        if fn is None:
             self.fallback_steps += 1
             return super().advance(part, q, v, a, lam, t, h)
-        args, out = fn.args, fn.out                                      # type: ignore[attr-defined]
+        args, out = fn.args, fn.out
         args[0][:] = q
         args[1][:] = v
         args[2][:] = a
         args[3][0] = t
         args[4][0] = h
-        fn.run()                                                         # type: ignore[attr-defined]
+        fn.run()
         if opts.method == "mde":
             ok = out[5][0] <= self.SOLVE_TOL and out[6][0] < 1e-12       # (NaN fails both)
             kappa = float(out[7][0])
@@ -462,11 +470,15 @@ class _CompiledDynamics(_Dynamics):
     def _newmark(self, q: FloatArray, v: FloatArray, a: FloatArray, lam: FloatArray, t: float, h: float
                  ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
         mode = self._mode()
-        sel = list(self._fns.selected_rows(self.cm, mode, q))
-        it_fn = self._bound(self._fns.newmark_iteration(mode, (q, v, t), self.opts.newmark_jacobian == "exact"))
-        n_rows = lam.size
-        lam_sel = lam[sel].copy() if n_rows == self.layout_rows(mode) else np.zeros(len(sel))
-        args = it_fn.args                                            # type: ignore[attr-defined]
+        plan = self._newmark_plans.get(mode)
+        if plan is None:
+            sel = np.array(self._fns.selected_rows(self.cm, mode, q), dtype=np.int64)
+            it_fn = self._bound(self._fns.newmark_iteration(mode, (q, v, t), self.opts.newmark_jacobian == "exact"))
+            fin = self._bound(self._fns.newmark_finish(mode))
+            plan = self._newmark_plans[mode] = (sel, it_fn, fin, self.layout_rows(mode))
+        sel, it_fn, fin, n_rows = plan
+        lam_sel = lam[sel] if lam.size == n_rows else np.zeros(sel.size)
+        args = it_fn.args
         args[0][:] = q
         args[1][:] = v
         args[2][:] = a
@@ -475,21 +487,22 @@ class _CompiledDynamics(_Dynamics):
         args[5][0] = t
         args[6][0] = h
         args[7][:] = self._newmark_c
-        out = it_fn.out                                              # type: ignore[attr-defined]
+        out = it_fn.out
         for it in range(1, self.opts.newton_max_iter + 1):
             self.evaluations += 1
-            it_fn.run()                                              # type: ignore[attr-defined]
-            if out[4][0] > self.SOLVE_TOL or not np.all(np.isfinite(out[0])):
+            it_fn.run()
+            if not out[4][0] <= self.SOLVE_TOL:                      # (also NaN)
                 self.fallback_steps += 1
                 return _step_newmark(self, q, v, a, lam, t, h)
             args[3][:] = out[0]
             args[4][:] = out[1]
             if out[2][0] > 0.5:
                 self.multiplier_tolerance = float(out[3][0])
-                fin = self._bound(self._fns.newmark_finish(mode))
-                res = fin(q, v, a, out[0], out[1], t, h, self._newmark_c)   # type: ignore[operator]
+                for k, arg in enumerate(fin.args):
+                    arg[:] = args[k]
+                fin.run()
                 a_new = args[3].copy()
-                q1, v1, lam_all, rec = (x.copy() for x in res)
+                q1, v1, lam_all, rec = (x.copy() for x in fin.out)
                 self._check_domain(rec, q1)
                 self._remember(q1, lam_all, rec)
                 return q1, v1, a_new, lam_all, it
@@ -974,8 +987,16 @@ def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatAr
         return q, v, a, lam, t + h
     model = dyn.model
     q0, v0, a0, lam0 = state
-    f0 = dyn.contact_forces(q0, lam0)
     f1 = dyn.contact_forces(q, lam)
+    released = dyn.released
+    # the usual step: every closed contact pushes and no open one touches (both tolerances are >= 0)
+    if all(f1[n] >= 0.0 for n in opts.unilateral if n not in released):
+        if not any(n in released for n in opts.unilateral):
+            return q, v, a, lam, t + h
+        g1_now = dyn.gaps(q)
+        if all(g1_now[n] >= 0.0 for n in opts.unilateral if n in released):
+            return q, v, a, lam, t + h
+    f0 = dyn.contact_forces(q0, lam0)
     if any(n in dyn.released for n in opts.unilateral):
         g0, g1 = dyn.gaps(q0), dyn.gaps(q)
     else:

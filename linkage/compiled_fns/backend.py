@@ -47,6 +47,11 @@ class Backend:
         return self.execution is not None
 
 
+_PYTHON = Backend("python", None)
+_VM = Backend("compiled-vm", "vm")
+_C = Backend("compiled-c", "c")
+
+
 def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = False,
                     unsupported_option: str | None = None) -> Backend:
     """The backend that runs an analysis of ``model`` asked for ``requested``.
@@ -65,7 +70,7 @@ def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = Fal
     if requested not in BACKENDS:
         raise SolverNotFoundError(f"unknown backend {requested!r}; available: {list(BACKENDS)}")
     if requested == "python":
-        return Backend("python", None)
+        return _PYTHON
     reason = unsupported_reason(model, kinematics_only=kinematics_only)
     if reason is not None:
         reason = f"{reason} is not supported"
@@ -83,8 +88,8 @@ def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = Fal
             message = "no C compiler found: the compiled functions ran on the SX virtual machine"
             warnings.warn(message, BackendWarning, stacklevel=3)
             return Backend("compiled-vm", "vm", message)
-        return Backend("compiled-c", "c")
-    return Backend("compiled-vm", "vm")
+        return _C
+    return _VM
 
 
 def add_backend_option(parser: "argparse.ArgumentParser") -> None:

@@ -728,3 +728,49 @@ def mass_matrix() -> tuple[Hashable, Builder]:
         tr = cm.tracer
         return ca.Function("mass_matrix", [tr.q], [ca.densify(_dynamics_terms(cm)["M"])], ["q"], ["M_mat"])
     return ("mass_matrix",), build
+
+
+def closure_solve(names: Sequence[str], iterations: int = 3) -> tuple[Hashable, Builder]:
+    """``iterations`` full Gauss-Newton steps of the closure with the inputs ``names`` held, in one
+    call: (q, targets, tol) -> q_final, F (SI) at q_final, its unit-free norm, the iterations used
+    (those that started above ``tol``), 1 if every step that started above tol lowered the norm
+    (else 0), the smallest domain margin met (-1 if a solve was refused). The caller accepts the
+    result when the norm is within tol, every step descended and the margin is >= 0, and else
+    takes the step-by-step path (line search, Levenberg-Marquardt)."""
+    key_names = tuple(names)
+
+    def build(cm: CompiledModel) -> ca.Function:
+        tr = cm.tracer
+        s = stacked_system(cm, key_names)
+        sel = s["sel"]
+        col_s = _dm(s["col_s"])
+        tol = SX.sym("tol")
+        fn = ca.Function("stacked", [tr.q, s["targets"]], [s["F"], s["Fs"], s["JFs"], s["margin"]])
+        qk = tr.q
+        F, Fs, JFs, margin = fn(qk, s["targets"])
+        norm = _max_abs(Fs)
+        used: SX = SX(0.0)
+        descended: SX = SX(1.0)
+        solve_res: SX = SX(0.0)
+        for _ in range(iterations):
+            step, res_k = _least_norm_step(JFs[sel, :], -Fs[sel], s["JFs0"])
+            solve_res = ca.fmax(solve_res, res_k)
+            q_next = tr.integrate(qk, step * col_s)
+            F_n, Fs_n, JFs_n, margin_n = fn(q_next, s["targets"])
+            norm_n = _max_abs(Fs_n)
+            active = norm > tol
+            used = used + ca.if_else(active, 1.0, 0.0)
+            descended = ca.if_else(ca.logic_and(active, norm_n >= (1.0 - 1e-4) * norm), 0.0, descended)
+            # once converged, a further step is kept only if it lowers the norm (polish to round-off)
+            take = ca.logic_or(active, norm_n < norm)
+            qk = ca.if_else(take, q_next, qk)
+            F = ca.if_else(take, F_n, F)
+            JFs = ca.if_else(take, JFs_n, JFs)
+            Fs = ca.if_else(take, Fs_n, Fs)
+            margin = ca.fmin(margin, margin_n)
+            norm = ca.if_else(take, norm_n, norm)
+        margin = ca.if_else(solve_res > 1e-8, -1.0, margin)
+        return ca.Function("closure_solve", [tr.q, s["targets"], tol],
+                           [ca.densify(e) for e in (qk, F, norm, used, descended, margin)],
+                           ["q", "targets", "tol"], ["q_final", "F", "norm", "iterations", "descended", "margin"])
+    return ("closure_solve", key_names, iterations), build

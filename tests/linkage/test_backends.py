@@ -243,3 +243,20 @@ def test_cli_json_reports_the_backend_and_the_times(capsys):
     for a, b in zip(docs["python"], docs["compiled"]):
         for name, series in a["joints"].items():
             assert _rel(b["joints"][name], series) < 1e-10
+
+
+def test_the_static_conservative_flag_is_that_of_evaluate_loads():
+    from linkage.loads import loads_are_conservative
+    from models import element_zoo
+    spring = lk.LinkageBuilder.from_linkage(M.four_bar(masses=True))
+    spring.add_element(lk.JointSpring("KD", "D", (3.0,), (-1.5,)))
+    spring.add_element(lk.JointForce("push", "A", (0.2,)))            # on a tree coordinate: V = -f x
+    planar = lk.LinkageBuilder("planar_force")
+    planar.add_body("g", ground=True)
+    planar.add_body("b", mass=1.0, inertia=[1.0, 1.0, 1.0])
+    planar.add_joint("E", "planar", "g", "b", origin=(0, 0, 0), axis=(0, 0, 1))
+    planar.add_element(lk.JointForce("push", "E", (1.0, None, None)))  # on a planar joint: no potential
+    for model in (element_zoo().compile(), spring.build().compile(), _hopper(), _loaded_four_bar(),
+                  planar.build().compile()):
+        ref = lk.evaluate_loads(model, model.design_q).conservative
+        assert loads_are_conservative(model) is ref, model.name
