@@ -96,7 +96,7 @@ def add_backend_option(parser: "argparse.ArgumentParser") -> None:
     """``--backend {auto,python,compiled,compiled-c}`` of a command-line analysis."""
     parser.add_argument("--backend", choices=BACKENDS, default="auto",
                         help="numerics: auto (compiled where supported, else python), python, compiled "
-                             "(SX virtual machine) or compiled-c (generated C, cached)")
+                             "(SX virtual machine) or compiled-c (generated C, cached) (default auto)")
 
 
 def backend_fields(result: Any) -> dict[str, Any]:
