@@ -146,15 +146,14 @@ def imp_flexible() -> None:
 
 def three_body_kick() -> None:
     from knee_models import patella_2d as P
-    wave = lk.DecayingSinePulse(float(P.KICK_QUADRICEPS_N), float(P.KICK_DURATION_S))
-    knee = P.build_three_body_knee(quadriceps=wave)
-    opts = lk.SimulationOptions(method="mde", integrator="rk4", unilateral=(P.TF_PAIR, P.PF_PAIR), restitution=0.0)
     times, builds = {}, {}
     for be in BACKENDS:
-        res = lk.simulate(knee.model, knee.q0, None, P.KICK_DURATION_S, 1e-4, opts, backend=be)
+        res = P.kick(backend=be).simulation
+        assert res is not None
         builds[be] = res.build_time_s
         if res.build_time_s > 0.0:
-            res = lk.simulate(knee.model, knee.q0, None, P.KICK_DURATION_S, 1e-4, opts, backend=be)
+            res = P.kick(backend=be).simulation
+            assert res is not None
         times[be] = res.wall_time_s
     row(f"three-body kick, mde rk4 ({int(round(P.KICK_DURATION_S / 1e-4))} steps)", times, builds, "s", 1.0, None)
 

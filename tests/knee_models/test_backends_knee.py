@@ -8,11 +8,12 @@ import pytest
 
 import linkage as lk
 from knee_models import engin_2d as E
+from knee_models import pulse_2d as P
 
 
 @pytest.fixture(scope="module")
 def pulse_knee():
-    wave = E.pulse_waveform("rectangular", 100.0, 0.15)
+    wave = P.pulse_waveform("rectangular", 100.0, 0.15)
     load = lk.TimeForce("pulse", "tibia_com", wave, (1.0, 0.0, 0.0), frame="body")
     return E.build_knee(extra_elements=(load,))
 
@@ -48,7 +49,7 @@ def test_knee_pulse_events_and_motion_agree_on_both_backends(method, pulse_knee)
     data = model.create_data()
     for k in (0, len(cp.t) // 3, len(cp.t) - 1):
         states = {e.name: e for e in lk.evaluate_loads(model, cp.q[k], cp.v[k], t=float(cp.t[k]), data=data).elements}
-        for name in E.LIGAMENT_NAMES:
+        for name in pulse_knee.setup.ligament_names:
             assert cp.element_forces[name][k] == pytest.approx(float(states[name].force), rel=1e-12, abs=1e-12)
             assert cp.element_lengths[name][k] == pytest.approx(float(states[name].length), rel=1e-13)
 
@@ -58,7 +59,7 @@ def test_knee_cli_reports_the_backend_and_the_times(capsys):
 
     from arthrolab.cli import main
     for argv in (["knee", "pulse", "--dt", "1e-3", "--duration", "0.02"],
-                 ["knee", "kick", "--dt", "2e-4", "--duration", "0.02", "--ligaments", "all-slack"]):
+                 ["knee", "kick", "--dt", "2e-4", "--duration", "0.02"]):
         for be in ("python", "compiled"):
             assert main(argv + ["--backend", be, "--json"]) == 0
             doc = json.loads(capsys.readouterr().out)
