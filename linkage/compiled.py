@@ -184,7 +184,7 @@ class Model:
         arr = np.asarray(q, dtype=float)
         if arr.shape != (self.nq,):
             raise ModelError(f"{what} must have shape ({self.nq},) for model {self.name!r}, got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise ModelError(f"{what} has non-finite entries")
         return arr
 
@@ -192,7 +192,7 @@ class Model:
         arr = np.asarray(v, dtype=float)
         if arr.shape != (self.nv,):
             raise ModelError(f"{what} must have shape ({self.nv},) for model {self.name!r}, got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise ModelError(f"{what} has non-finite entries")
         return arr
 

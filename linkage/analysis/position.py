@@ -146,6 +146,16 @@ class _CompiledClosure:
         self.fn.args[1][:] = targets
         self.solver = bound(data, *closure_solve(names), execution=execution, costs=costs)
         self.solver.args[1][:] = targets
+        model = data.model
+        # what the result needs of the model, once per Data: unit-free row scale, owner of each row
+        self.row_scale: FloatArray = np.where(model.row_is_length, 1.0 / model.length_scale, 1.0)
+        self.row_loop = tuple(loop_of_row(model, i) for i in range(model.n_constraints))
+
+    def worst_loop(self, residual: FloatArray) -> str | None:
+        """The loop (cut joint or higher pair) of the largest unit-free closure residual."""
+        if not residual.size:
+            return None
+        return self.row_loop[int(np.abs(residual * self.row_scale).argmax())]
 
     def solve(self, q: FloatArray, tol: float) -> tuple[FloatArray, FloatArray, float, int] | None:
         """(q, F, norm, iterations) after three compiled Gauss-Newton steps from q, or None when
@@ -256,6 +266,7 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     be = resolve_backend(model, backend, kinematics_only=True)
     costs = BuildCosts()
     t0 = time.perf_counter()
+    step: _CompiledClosure | None = None
     if be.execution is not None:
         step = _compiled_closure(data, names, targets, be.execution, costs)
         q, status, it, norm, msg, (F, _) = _newton_compiled(model, np.array(q), names, targets, opts, data, step)
@@ -263,11 +274,14 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
         q, status, it, norm, msg, (F, _) = _newton_full(model, np.array(q), names, targets, opts, data)
     wall = time.perf_counter() - t0 - costs.total_s
     r = F[:model.n_constraints].copy()
-    worst = None
-    if r.size:
-        rs, _ = scaled(model, residual=r)
-        assert rs is not None
-        worst = loop_of_row(model, int(np.argmax(np.abs(rs))))
+    if step is not None:
+        worst = step.worst_loop(r)
+    else:
+        worst = None
+        if r.size:
+            rs, _ = scaled(model, residual=r)
+            assert rs is not None
+            worst = loop_of_row(model, int(np.argmax(np.abs(rs))))
     if status is not SolverStatus.CONVERGED:
         msg = (f"closure of {model.name!r} failed ({status.value}): {msg}; residual {norm:.3e} "
                f"(unit-free), largest in the loop cut at joint {worst!r}")

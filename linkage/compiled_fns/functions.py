@@ -170,58 +170,72 @@ def _wrap(r: SX) -> SX:
 
 def lu_solve(A: SX, b: SX, A0: Any) -> tuple[SX, SX]:
     """x with A x = b (b a vector or a matrix) by sparse Gaussian elimination whose pivot sequence
-    is chosen, at build time, by partial pivoting on the numerical sample ``A0`` of A (a few times
-    cheaper than CasADi's symbolic QR: ~2k instead of ~24k operations for the 22x22 closure
-    Jacobian of the 14-link knee). Also returns a refusal measure: the relative residual
-    max |A x - b| / max(1, max |b|, max |A| max |x|), or +inf where a pivot is below 1e-12 of the
-    largest entry of A (a singular system, or static pivots that went bad at this state), so
-    that the caller can fall back to a numerical solve."""
+    is chosen, at build time, on the numerical sample ``A0`` of A: at each stage, among the
+    largest entries of the remaining columns (partial pivoting, as stable at the sample), the
+    one of least Markowitz cost (row count - 1) (column count - 1), so that the elimination
+    fills in little (the 22x22 closure Jacobian of the 14-link knee: ~1k operations, against
+    ~2.5k in natural column order and ~24k for CasADi's symbolic QR). Also returns a refusal
+    measure: the relative residual max |A x - b| / max(1, max |b|, max |A| max |x|), or +inf
+    where a pivot is below 1e-12 of the largest entry of A (a singular system, or static pivots
+    that went bad at this state), so that the caller can fall back to a numerical solve."""
     import numpy as np
     n = A.shape[0]
-    entries: list[list[SX | None]] = [[None] * n for _ in range(n)]
-    rows_i, cols_i = A.sparsity().get_triplet()
-    for r, c in zip(rows_i, cols_i):
-        entries[r][c] = A[r, c]
+    if n == 0:
+        return SX.zeros(0, b.shape[1]), SX(0.0)
+    rows: list[dict[int, SX]] = [{} for _ in range(n)]        # remaining entries of each row
+    col_rows: list[set[int]] = [set() for _ in range(n)]      # rows with an entry in each column
+    for r, c in zip(*A.sparsity().get_triplet()):
+        entry = A[r, c]
+        if not entry.is_zero():                   # a structural entry that is an exact zero
+            rows[r][c] = entry
+            col_rows[c].add(r)
     rhs = [b[i, :] for i in range(n)]
     N = np.array(A0, dtype=float).reshape(n, n).copy()
-    pivots: list[SX] = []
-    for k in range(n):
-        p = max(range(k, n), key=lambda i: abs(N[i, k]) if entries[i][k] is not None else -1.0)
-        entries[k], entries[p] = entries[p], entries[k]
-        rhs[k], rhs[p] = rhs[p], rhs[k]
-        N[[k, p]] = N[[p, k]]
-        pivot = entries[k][k]
-        if pivot is None:                 # structurally singular: always refused
-            nan = SX.zeros(n, b.shape[1]) + math.nan
-            return nan, SX(math.inf)
-        pivots.append(pivot)
-        for i in range(k + 1, n):
-            lik = entries[i][k]
-            if lik is None:
+    open_cols = set(range(n))
+    order: list[tuple[int, int]] = []             # (pivot row, pivot column) of each stage
+    for _ in range(n):
+        best: tuple[tuple[bool, int, float], int, int] | None = None
+        for c in sorted(open_cols):
+            rows_c = sorted(col_rows[c])
+            if not rows_c:
                 continue
-            factor = lik / pivot
-            f_num = N[i, k] / N[k, k] if N[k, k] != 0.0 else 0.0
-            for j in range(k + 1, n):
-                ukj = entries[k][j]
-                if ukj is None:
+            r = max(rows_c, key=lambda i: abs(N[i, c]))
+            # a column whose entries vanish at the sample comes last (its pivot is refused at
+            # states where it is small)
+            key = (N[r, c] == 0.0, (len(rows[r]) - 1) * (len(rows_c) - 1), -abs(N[r, c]))
+            if best is None or key < best[0]:
+                best = (key, r, c)
+        if best is None:                          # structurally singular: always refused
+            return SX.zeros(n, b.shape[1]) + math.nan, SX(math.inf)
+        _, r, c = best
+        pivot_row = rows[r]
+        pivot = pivot_row[c]
+        for i in sorted(col_rows[c] - {r}):
+            factor = rows[i].pop(c) / pivot
+            f_num = N[i, c] / N[r, c] if N[r, c] != 0.0 else 0.0
+            for j, urj in pivot_row.items():
+                if j == c:
                     continue
-                eij = entries[i][j]
-                entries[i][j] = -factor * ukj if eij is None else eij - factor * ukj
-                N[i, j] -= f_num * N[k, j]
-            rhs[i] = rhs[i] - factor * rhs[k]
-            entries[i][k] = None
-            N[i, k] = 0.0
+                eij = rows[i].get(j)
+                rows[i][j] = -factor * urj if eij is None else eij - factor * urj
+                col_rows[j].add(i)
+                N[i, j] -= f_num * N[r, j]
+            N[i, c] = 0.0
+            rhs[i] = rhs[i] - factor * rhs[r]
+        for j in pivot_row:
+            col_rows[j].discard(r)
+        open_cols.discard(c)
+        order.append((r, c))
     xs: list[SX] = [SX.zeros(1, b.shape[1])] * n
-    for k in reversed(range(n)):
-        acc = rhs[k]
-        for j in range(k + 1, n):
-            ukj = entries[k][j]
-            if ukj is not None:
-                acc = acc - ukj * xs[j]
-        xs[k] = acc / pivots[k]
-    x = ca.vertcat(*xs) if n else SX.zeros(0, b.shape[1])
-    if n == 0:
-        return x, SX(0.0)
+    pivots: list[SX] = []
+    for r, c in reversed(order):
+        acc = rhs[r]
+        for j, urj in rows[r].items():
+            if j != c:
+                acc = acc - urj * xs[j]
+        pivots.append(rows[r][c])
+        xs[c] = acc / rows[r][c]
+    x = ca.vertcat(*xs)
     a_max = _max_abs(ca.vec(A))
     smallest: SX = ca.fabs(pivots[0])
     for pv in pivots[1:]:
@@ -736,28 +750,48 @@ def closure_solve(names: Sequence[str], iterations: int = 3) -> tuple[Hashable, 
     (those that started above ``tol``), 1 if every step that started above tol lowered the norm
     (else 0), the smallest domain margin met (-1 if a solve was refused). The caller accepts the
     result when the norm is within tol, every step descended and the margin is >= 0, and else
-    takes the step-by-step path (line search, Levenberg-Marquardt)."""
+    takes the step-by-step path (line search, Levenberg-Marquardt).
+
+    An MX function calling three SX functions (closure terms with and without the Jacobian, and
+    the Gauss-Newton update) once per step: as generated C, the code of one step runs
+    ``iterations`` times instead of being unrolled (a third of the machine code, which keeps
+    the caller's Python in the processor's caches); the arithmetic is that of the unrolled
+    SX function."""
     key_names = tuple(names)
 
     def build(cm: CompiledModel) -> ca.Function:
+        from .runtime import _common_subexpressions as cse
         tr = cm.tracer
         s = stacked_system(cm, key_names)
         sel = s["sel"]
-        col_s = _dm(s["col_s"])
-        tol = SX.sym("tol")
-        fn = ca.Function("stacked", [tr.q, s["targets"]], [s["F"], s["Fs"], s["JFs"], s["margin"]])
-        qk = tr.q
-        F, Fs, JFs, margin = fn(qk, s["targets"])
-        norm = _max_abs(Fs)
-        used: SX = SX(0.0)
-        descended: SX = SX(1.0)
-        solve_res: SX = SX(0.0)
-        for _ in range(iterations):
-            step, res_k = _least_norm_step(JFs[sel, :], -Fs[sel], s["JFs0"])
+        targets = s["targets"]
+        F_sx, Fs_sx, JFs_sel_sx = s["F"], s["Fs"], s["JFs"][sel, :]
+        norm_sx = _max_abs(Fs_sx)
+        # the Jacobian passes between the steps with its sparsity (the update's elimination is sparse)
+        terms = cse(ca.Function("closure_terms", [tr.q, targets],
+                                [ca.densify(F_sx), ca.densify(Fs_sx), JFs_sel_sx, ca.densify(norm_sx),
+                                 ca.densify(s["margin"])]))
+        values = cse(ca.Function("closure_values", [tr.q, targets],
+                                 [ca.densify(e) for e in (F_sx, Fs_sx, norm_sx, s["margin"])]))
+        Fs_in = SX.sym("Fs", Fs_sx.numel())
+        JFs_in = SX.sym("JFs", JFs_sel_sx.sparsity())
+        step, res = _least_norm_step(JFs_in, -Fs_in[sel], s["JFs0"])
+        update = cse(ca.Function("closure_update", [tr.q, Fs_in, JFs_in],
+                                 [ca.densify(e) for e in (tr.integrate(tr.q, step * _dm(s["col_s"])), res)]))
+        MX = ca.MX
+        q, tgt, tol = MX.sym("q", tr.nq), MX.sym("targets", targets.numel()), MX.sym("tol")
+        qk = q
+        F, Fs, JFs, norm, margin = terms(q, tgt)
+        used, descended, solve_res = MX(0.0), MX(1.0), MX(0.0)
+        for k in range(iterations):
+            q_next, res_k = update(qk, Fs, JFs)
             solve_res = ca.fmax(solve_res, res_k)
-            q_next = tr.integrate(qk, step * col_s)
-            F_n, Fs_n, JFs_n, margin_n = fn(q_next, s["targets"])
-            norm_n = _max_abs(Fs_n)
+            last = k == iterations - 1
+            if last:                      # the Jacobian at the last iterate is not needed
+                F_n, Fs_n, norm_n, margin_n = values(q_next, tgt)
+                JFs_n = JFs
+            else:
+                F_n, Fs_n, JFs_n, norm_n, margin_n = terms(q_next, tgt)
             active = norm > tol
             used = used + ca.if_else(active, 1.0, 0.0)
             descended = ca.if_else(ca.logic_and(active, norm_n >= (1.0 - 1e-4) * norm), 0.0, descended)
@@ -765,12 +799,12 @@ def closure_solve(names: Sequence[str], iterations: int = 3) -> tuple[Hashable, 
             take = ca.logic_or(active, norm_n < norm)
             qk = ca.if_else(take, q_next, qk)
             F = ca.if_else(take, F_n, F)
-            JFs = ca.if_else(take, JFs_n, JFs)
             Fs = ca.if_else(take, Fs_n, Fs)
+            if not last:
+                JFs = ca.if_else(take, JFs_n, JFs)
             margin = ca.fmin(margin, margin_n)
             norm = ca.if_else(take, norm_n, norm)
         margin = ca.if_else(solve_res > 1e-8, -1.0, margin)
-        return ca.Function("closure_solve", [tr.q, s["targets"], tol],
-                           [ca.densify(e) for e in (qk, F, norm, used, descended, margin)],
+        return ca.Function("closure_solve", [q, tgt, tol], [qk, F, norm, used, descended, margin],
                            ["q", "targets", "tol"], ["q_final", "F", "norm", "iterations", "descended", "margin"])
     return ("closure_solve", key_names, iterations), build
