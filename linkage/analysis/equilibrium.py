@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+import scipy.linalg.lapack
 from numpy.typing import NDArray
 
 from ..compiled import Data, Model, workspace
@@ -91,16 +92,26 @@ def _free_basis(model: Model, q: FloatArray, names: list[str], data: Data) -> tu
     tangent coordinates, orthonormal in unit-free coordinates; also Phi_q and D."""
     _, J = residual_and_jacobian(model, q, data)
     D = joint_variable_rows(model, q, names, data)[1] if names else np.zeros((0, model.nv))
-    A = np.vstack([J, D])
-    col_s = column_scale(model)
-    As = A * col_s[None, :]
-    if As.shape[0]:
-        _, sv, Vt = np.linalg.svd(As)
-        rank = int(np.sum(sv > 1e-9 * max(1.0, float(sv[0]))))
-        Ns = Vt[rank:].T
-    else:
-        Ns = np.eye(model.nv)
-    return Ns * col_s[:, None], J, D
+    return _basis(model, J, D), J, D
+
+
+def _svd_vt(A: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Singular values and V^T (n, n) of A (m, n): LAPACK's dgesdd as numpy.linalg.svd calls it
+    (the same results), without numpy's wrapper (half the time of a small SVD)."""
+    _, sv, Vt, info = scipy.linalg.lapack.dgesdd(A, compute_uv=1, full_matrices=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"SVD did not converge (dgesdd info {info})")
+    return sv, Vt
+
+
+def _eigh(K: FloatArray, vectors: bool = True) -> tuple[FloatArray, FloatArray]:
+    """Eigenvalues (ascending) and eigenvectors of the symmetric K from its lower triangle:
+    LAPACK's dsyevd as numpy.linalg.eigh / eigvalsh call it (the same results), without numpy's
+    wrapper (eigenvectors: an empty array when ``vectors`` is False)."""
+    w, U, info = scipy.linalg.lapack.dsyevd(K, compute_v=1 if vectors else 0, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"eigenvalues did not converge (dsyevd info {info})")
+    return w, U
 
 
 def _lagrangian_gradient(model: Model, q: FloatArray, lam: FloatArray, tau: FloatArray, names: list[str],
@@ -235,20 +246,20 @@ def _closer(model: Model, names: list[str], targets: FloatArray, opts: ClosureOp
     step = _compiled_closure(data, names, targets, execution, costs)
 
     def close_compiled(q: FloatArray) -> tuple[FloatArray, bool]:
-        # a trial step is no neighbour: step by step (the one-call solve would often be redone)
-        q1, status, *_ = _newton_compiled(model, q, names, targets, opts, data, step, one_call=False)
+        # three steps in one call first (measured: on the flexible knee of benchmarks/equilibrium.py
+        # and the IMP knee every trial step closes so, in 6 calls against 15 step by step)
+        q1, status, *_ = _newton_compiled(model, q, names, targets, opts, data, step)
         return q1, status is SolverStatus.CONVERGED
     return close_compiled
 
 
 def _basis(model: Model, J: FloatArray, D: FloatArray) -> FloatArray:
     """Admissible motions (nv, f) of the rows [Phi_q; D], orthonormal in unit-free coordinates."""
-    A = np.vstack([J, D])
     col_s = column_scale(model)
-    As = A * col_s[None, :]
+    As = (np.concatenate([J, D]) if D.shape[0] else J) * col_s
     if As.shape[0]:
-        _, sv, Vt = np.linalg.svd(As)
-        rank = int(np.sum(sv > 1e-9 * max(1.0, float(sv[0])))) if sv.size else 0
+        sv, Vt = _svd_vt(As)
+        rank = int(np.count_nonzero(sv > 1e-9 * max(1.0, float(sv[0])))) if sv.size else 0
         Ns = Vt[rank:].T
     else:
         Ns = np.eye(model.nv)
@@ -347,7 +358,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             status, msg = SolverStatus.MAX_ITER, f"no equilibrium within {it} iterations; reduced force {gnorm:.3e}"
             break
         it += 1
-        w, U = np.linalg.eigh(K)
+        w, U = _eigh(K)
         # Newton on a positive-definite modification of K (eigenvalues mirrored / floored)
         wmod = np.maximum(np.abs(w), 1e-8 * max(1.0, float(np.max(np.abs(w)))))
         y = U @ ((U.T @ g) / wmod)
@@ -381,7 +392,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             status = SolverStatus.DIVERGED
             msg = f"no step reduces the {'potential' if conservative else 'reduced force'} (residual {gnorm:.3e})"
             break
-    eigs: FloatArray = np.asarray(np.linalg.eigvalsh(K), dtype=float) if K.size else np.zeros(0)
+    eigs: FloatArray = _eigh(K, vectors=False)[0] if K.size else np.zeros(0)
     residual = float(np.max(np.abs(g))) if g.size else 0.0
     final = evaluate_loads(model, q, elements=elements, wrenches=False, data=data)
     wall = time.perf_counter() - t_start - costs.total_s
