@@ -143,6 +143,7 @@ class PinTree:
         self._final = True
         self._nqp = int(self.model.nq)
         self._nvp = int(self.model.nv)
+        self._nq, self._nv = self._nqp + self.n_extra, self._nvp + self.n_extra   # sizes, fixed from here
         m = self.model
         self._frame_parent = np.array([int(f.parentJoint) for f in m.frames], dtype=np.int64)
         self._frame_p = np.array([np.array(f.placement.translation) for f in m.frames]).reshape(-1, 3)
@@ -206,11 +207,11 @@ class PinTree:
     # ------------------------------------------------------------------ sizes, manifold
     @property
     def nq(self) -> int:
-        return int(self.model.nq) + self.n_extra
+        return self._nq if self._final else int(self.model.nq) + self.n_extra
 
     @property
     def nv(self) -> int:
-        return int(self.model.nv) + self.n_extra
+        return self._nv if self._final else int(self.model.nv) + self.n_extra
 
     @property
     def nq_pin(self) -> int:

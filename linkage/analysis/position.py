@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..compiled import Data, Model, workspace
-from ..compiled_fns.backend import resolve_backend
+from ..compiled_fns.backend import Backend, resolve_backend
 from ..constraints import joint_values, loop_of_row, scaled
 from ..exceptions import ClosureError, ConvergenceError, ModelError, SurfaceDomainError
 from ..results import SolverStatus, StatusMixin, freeze_arrays
@@ -230,6 +230,22 @@ def _newton_compiled(model: Model, q: FloatArray, names: list[str], targets: Flo
     return q, status, it + it_py, norm, msg, (F, JFs)
 
 
+_DEFAULT_OPTIONS = ClosureOptions()
+
+
+def _closure_backend(model: Model, requested: str, data: Data) -> Backend:
+    """:func:`resolve_backend` for the closure, kept in the Data once it resolves to compiled
+    functions (the model does not change; the look-up of a C compiler is then not repeated on
+    every closure of a loop of closures)."""
+    key = ("closure backend", requested)
+    hit = data.buffers.get(key)
+    if hit is None:
+        hit = resolve_backend(model, requested, kinematics_only=True)
+        if hit.compiled:
+            data.buffers[key] = hit
+    return hit
+
+
 def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str, Any] | None = None,
                 options: ClosureOptions | None = None, *, data: Data | None = None,
                 backend: str = "auto") -> ClosureResult:
@@ -259,11 +275,11 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
         Unknown input joint, wrong number of values, bad q0.
     """
     from ..compiled_fns.runtime import BuildCosts
-    opts = options or ClosureOptions()
+    opts = options or _DEFAULT_OPTIONS
     data = workspace(model, data)
     q = model.check_configuration(model.design_q if q0 is None else q0, "q0")
     names, targets = normalise_inputs(model, inputs)
-    be = resolve_backend(model, backend, kinematics_only=True)
+    be = _closure_backend(model, backend, data)
     costs = BuildCosts()
     t0 = time.perf_counter()
     step: _CompiledClosure | None = None
