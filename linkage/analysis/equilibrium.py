@@ -3,6 +3,7 @@ generalised coordinates, [K]{dq} = {dF}) on the closure manifold, with a trust r
 line search on the total potential energy, and a stability verdict from the reduced stiffness."""
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
@@ -253,9 +254,11 @@ def _closer(model: Model, names: list[str], targets: FloatArray, opts: ClosureOp
     return close_compiled
 
 
-def _basis(model: Model, J: FloatArray, D: FloatArray) -> FloatArray:
-    """Admissible motions (nv, f) of the rows [Phi_q; D], orthonormal in unit-free coordinates."""
-    col_s = column_scale(model)
+def _basis(model: Model, J: FloatArray, D: FloatArray, col_s: FloatArray | None = None) -> FloatArray:
+    """Admissible motions (nv, f) of the rows [Phi_q; D], orthonormal in unit-free coordinates
+    (``col_s``: the model's column scale, when the caller has it)."""
+    if col_s is None:
+        col_s = column_scale(model)
     As = (np.concatenate([J, D]) if D.shape[0] else J) * col_s
     if As.shape[0]:
         sv, Vt = _svd_vt(As)
@@ -323,20 +326,20 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     msg = ""
     conservative = loads_are_conservative(model, elements)       # the kinds of element decide
     state = terms(q)
-    force_scale = max(1.0, float(np.max(np.abs(state.Q))))
+    force_scale = max(1.0, float(np.abs(state.Q).max()))
     # exact (traced) stiffness at every iteration where the tracer covers the elements
     exact = (unsupported_reason(model) is None) if elements is None else extra is None
     K_prev: FloatArray | None = None      # finite differences only: stiffness kept from the last iteration
     N_prev: FloatArray | None = None
     g_prev = np.inf
     while True:
-        N = _basis(model, state.J, state.D)
+        N = _basis(model, state.J, state.D, col_s)
         if N.shape[1] == 0:
             status, msg = SolverStatus.CONVERGED, "no free coordinate: the linkage is held rigid"
             K, g = np.zeros((0, 0)), np.zeros(0)
             break
         g = N.T @ state.Q
-        gnorm = float(np.max(np.abs(g)))
+        gnorm = float(np.abs(g).max())
         if state.H is not None:
             K = N.T @ state.H @ N
             K = 0.5 * (K + K.T)
@@ -350,7 +353,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
                                                                                wrenches=False, data=data)
             K, g = reduced_stiffness(model, q, names, N, opts.fd_step, scheme="forward",
                                      known=(loads, state.J, state.D), data=data, elements=elements)
-            gnorm = float(np.max(np.abs(g)))
+            gnorm = float(np.abs(g).max())
         if gnorm <= opts.force_tol * force_scale:
             status, msg = SolverStatus.CONVERGED, "converged"
             break
@@ -360,11 +363,13 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
         it += 1
         w, U = _eigh(K)
         # Newton on a positive-definite modification of K (eigenvalues mirrored / floored)
-        wmod = np.maximum(np.abs(w), 1e-8 * max(1.0, float(np.max(np.abs(w)))))
+        w_abs = np.abs(w)
+        wmod = np.maximum(w_abs, 1e-8 * max(1.0, float(w_abs.max())))
         y = U @ ((U.T @ g) / wmod)
         accepted = False
         for _ in range(30):
-            step_len = float(np.linalg.norm(N @ y / col_s))
+            unit_free = N @ y / col_s
+            step_len = math.sqrt(float(unit_free @ unit_free))
             y_try = y * min(1.0, radius / step_len) if step_len > 0 else y
             try:
                 q_trial, closed = close(model.integrate(q, N @ y_try))
@@ -375,8 +380,8 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
                 if conservative:
                     better = st.V <= state.V + 1e-12 * max(1.0, abs(state.V))
                 else:
-                    Nt = _basis(model, st.J, st.D)
-                    better = float(np.max(np.abs(Nt.T @ st.Q))) < gnorm
+                    Nt = _basis(model, st.J, st.D, col_s)
+                    better = float(np.abs(Nt.T @ st.Q).max()) < gnorm
                 if better:
                     q, state = q_trial, st
                     accepted = True
@@ -393,7 +398,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             msg = f"no step reduces the {'potential' if conservative else 'reduced force'} (residual {gnorm:.3e})"
             break
     eigs: FloatArray = _eigh(K, vectors=False)[0] if K.size else np.zeros(0)
-    residual = float(np.max(np.abs(g))) if g.size else 0.0
+    residual = float(np.abs(g).max()) if g.size else 0.0
     final = evaluate_loads(model, q, elements=elements, wrenches=False, data=data)
     wall = time.perf_counter() - t_start - costs.total_s
     return EquilibriumResult(q, status, it, residual, K, N, eigs, _verdict(eigs, opts.stability_tol),
