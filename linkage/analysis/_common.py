@@ -17,19 +17,20 @@ FloatArray = NDArray[np.float64]
 def normalise_inputs(model: Model, inputs: Mapping[str, Any] | None) -> tuple[list[str], FloatArray]:
     """Joint names and the stacked target values (SI) of ``inputs`` (name -> value or values)."""
     names: list[str] = []
-    targets: list[float] = []
+    targets: list[FloatArray] = []
     for name, val in (inputs or {}).items():
         rec = model.record(name)
         x = np.atleast_1d(np.asarray(val, dtype=float))
-        if rec.type.dof == 0:
+        dof = rec.type.dof
+        if dof == 0:
             raise ModelError(f"joint {name!r} is rigid and has no variable to drive")
-        if x.shape != (rec.type.dof,):
-            raise ModelError(f"input {name!r}: joint has {rec.type.dof} variables, got {x.size} values")
-        if not np.all(np.isfinite(x)):
+        if x.shape != (dof,):
+            raise ModelError(f"input {name!r}: joint has {dof} variables, got {x.size} values")
+        if not np.isfinite(x).all():
             raise ModelError(f"input {name!r}: non-finite value {val!r}")
         names.append(name)
-        targets.extend(x)
-    return names, np.array(targets)
+        targets.append(x)
+    return names, np.concatenate(targets) if targets else np.zeros(0)
 
 
 def driver_rows(model: Model, q: FloatArray, names: list[str], targets: FloatArray, data: Data

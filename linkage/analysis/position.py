@@ -144,18 +144,8 @@ class _CompiledClosure:
         from ..compiled_fns.runtime import bound
         self.fn = bound(data, *closure_newton(names), execution=execution, costs=costs)
         self.fn.args[1][:] = targets
-        self.solver = bound(data, *closure_solve(names), execution=execution, costs=costs)
+        self.solver = bound(data, *closure_solve(names, calls=execution == "c"), execution=execution, costs=costs)
         self.solver.args[1][:] = targets
-        model = data.model
-        # what the result needs of the model, once per Data: unit-free row scale, owner of each row
-        self.row_scale: FloatArray = np.where(model.row_is_length, 1.0 / model.length_scale, 1.0)
-        self.row_loop = tuple(loop_of_row(model, i) for i in range(model.n_constraints))
-
-    def worst_loop(self, residual: FloatArray) -> str | None:
-        """The loop (cut joint or higher pair) of the largest unit-free closure residual."""
-        if not residual.size:
-            return None
-        return self.row_loop[int(np.abs(residual * self.row_scale).argmax())]
 
     def solve(self, q: FloatArray, tol: float) -> tuple[FloatArray, FloatArray, float, int] | None:
         """(q, F, norm, iterations) after three compiled Gauss-Newton steps from q, or None when
@@ -233,6 +223,19 @@ def _newton_compiled(model: Model, q: FloatArray, names: list[str], targets: Flo
 _DEFAULT_OPTIONS = ClosureOptions()
 
 
+def _worst_loop(model: Model, data: Data, residual: FloatArray) -> str | None:
+    """The loop (cut joint or higher pair) of the largest unit-free closure residual (the row
+    scale and the owner of each row kept in the Data)."""
+    if not residual.size:
+        return None
+    hit: tuple[FloatArray, tuple[str, ...]] | None = data.buffers.get("closure rows")
+    if hit is None:
+        row_scale, _ = scaled(model, residual=np.ones(model.n_constraints))
+        assert row_scale is not None
+        hit = data.buffers["closure rows"] = (row_scale, tuple(loop_of_row(model, i) for i in range(model.n_constraints)))
+    return hit[1][int(np.abs(residual * hit[0]).argmax())]
+
+
 def _closure_backend(model: Model, requested: str, data: Data) -> Backend:
     """:func:`resolve_backend` for the closure, kept in the Data once it resolves to compiled
     functions (the model does not change; the look-up of a C compiler is then not repeated on
@@ -282,7 +285,6 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     be = _closure_backend(model, backend, data)
     costs = BuildCosts()
     t0 = time.perf_counter()
-    step: _CompiledClosure | None = None
     if be.execution is not None:
         step = _compiled_closure(data, names, targets, be.execution, costs)
         q, status, it, norm, msg, (F, _) = _newton_compiled(model, np.array(q), names, targets, opts, data, step)
@@ -290,14 +292,7 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
         q, status, it, norm, msg, (F, _) = _newton_full(model, np.array(q), names, targets, opts, data)
     wall = time.perf_counter() - t0 - costs.total_s
     r = F[:model.n_constraints].copy()
-    if step is not None:
-        worst = step.worst_loop(r)
-    else:
-        worst = None
-        if r.size:
-            rs, _ = scaled(model, residual=r)
-            assert rs is not None
-            worst = loop_of_row(model, int(np.argmax(np.abs(rs))))
+    worst = _worst_loop(model, data, r)
     if status is not SolverStatus.CONVERGED:
         msg = (f"closure of {model.name!r} failed ({status.value}): {msg}; residual {norm:.3e} "
                f"(unit-free), largest in the loop cut at joint {worst!r}")

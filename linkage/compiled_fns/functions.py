@@ -744,7 +744,7 @@ def mass_matrix() -> tuple[Hashable, Builder]:
     return ("mass_matrix",), build
 
 
-def closure_solve(names: Sequence[str], iterations: int = 3) -> tuple[Hashable, Builder]:
+def closure_solve(names: Sequence[str], iterations: int = 3, calls: bool = False) -> tuple[Hashable, Builder]:
     """``iterations`` full Gauss-Newton steps of the closure with the inputs ``names`` held, in one
     call: (q, targets, tol) -> q_final, F (SI) at q_final, its unit-free norm, the iterations used
     (those that started above ``tol``), 1 if every step that started above tol lowered the norm
@@ -752,11 +752,13 @@ def closure_solve(names: Sequence[str], iterations: int = 3) -> tuple[Hashable, 
     result when the norm is within tol, every step descended and the margin is >= 0, and else
     takes the step-by-step path (line search, Levenberg-Marquardt).
 
-    An MX function calling three SX functions (closure terms with and without the Jacobian, and
-    the Gauss-Newton update) once per step: as generated C, the code of one step runs
-    ``iterations`` times instead of being unrolled (a third of the machine code, which keeps
-    the caller's Python in the processor's caches); the arithmetic is that of the unrolled
-    SX function."""
+    The steps are made of three SX functions (closure terms with and without the Jacobian, and
+    the Gauss-Newton update; no Jacobian at the last iterate). With ``calls`` (for generated C)
+    an MX function calls them once per step, so that the machine code of one step runs
+    ``iterations`` times instead of being unrolled (a third of the code, which keeps the
+    caller's Python in the processor's caches: the 14-link knee closure twice as fast); without
+    (for the SX virtual machine, where a call costs more than it saves) they are inlined into
+    one SX function. The arithmetic is the same."""
     key_names = tuple(names)
 
     def build(cm: CompiledModel) -> ca.Function:
@@ -778,11 +780,11 @@ def closure_solve(names: Sequence[str], iterations: int = 3) -> tuple[Hashable, 
         step, res = _least_norm_step(JFs_in, -Fs_in[sel], s["JFs0"])
         update = cse(ca.Function("closure_update", [tr.q, Fs_in, JFs_in],
                                  [ca.densify(e) for e in (tr.integrate(tr.q, step * _dm(s["col_s"])), res)]))
-        MX = ca.MX
-        q, tgt, tol = MX.sym("q", tr.nq), MX.sym("targets", targets.numel()), MX.sym("tol")
-        qk = q
+        X: Any = ca.MX if calls else SX           # (Any: the same code builds either graph)
+        q, tgt, tol = X.sym("q", tr.nq), X.sym("targets", targets.numel()), X.sym("tol")
+        qk: Any = q
         F, Fs, JFs, norm, margin = terms(q, tgt)
-        used, descended, solve_res = MX(0.0), MX(1.0), MX(0.0)
+        used, descended, solve_res = X(0.0), X(1.0), X(0.0)
         for k in range(iterations):
             q_next, res_k = update(qk, Fs, JFs)
             solve_res = ca.fmax(solve_res, res_k)
@@ -807,4 +809,4 @@ def closure_solve(names: Sequence[str], iterations: int = 3) -> tuple[Hashable, 
         margin = ca.if_else(solve_res > 1e-8, -1.0, margin)
         return ca.Function("closure_solve", [q, tgt, tol], [qk, F, norm, used, descended, margin],
                            ["q", "targets", "tol"], ["q_final", "F", "norm", "iterations", "descended", "margin"])
-    return ("closure_solve", key_names, iterations), build
+    return ("closure_solve", key_names, iterations, calls), build
