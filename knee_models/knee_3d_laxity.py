@@ -32,6 +32,7 @@ from linkage.clitools import to_jsonable
 from linkage.results import StatusMixin
 
 from . import knee_3d as k3
+from .laxity import continue_outward, midway_configuration, value_at_load
 
 FloatArray = NDArray[np.float64]
 
@@ -129,10 +130,7 @@ class LaxityCurve3D(StatusMixin):
         linkage.ModelError
             ``load`` is not one of the curve's loads.
         """
-        k = np.nonzero(np.isclose(self.loads, load, rtol=0.0, atol=1e-9))[0]
-        if not k.size:
-            raise lk.ModelError(f"no {self.test} point at {load!r}; the curve has {self.loads.tolist()}")
-        return float(self.displacement[k[0]])
+        return value_at_load(self.loads, self.displacement, load, f"{self.test} point")
 
     def as_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = to_jsonable({
@@ -225,18 +223,15 @@ def laxity_curve(knee: k3.Knee3D, test: str, flexion_deg: float, loads: Sequence
         return LaxityCurve3D(test, float(flexion_deg), unit, np.array([p.load for p in failed]),
                            np.full(len(failed), np.nan), {}, failed, math.nan, bad, bad.status,
                            f"probe state: {bad.message}")
-    q_mid = knee.model.integrate(ends[-1.0].q, 0.5 * knee.model.difference(ends[-1.0].q, ends[1.0].q))
+    q_mid = midway_configuration(knee.model, ends[-1.0].q, ends[1.0].q)
     mid = _point(knee, test, flexion_deg, 0.0, R_ref, q_mid, None)
     slack = _coordinate(ends[1.0].jcs, name) - _coordinate(ends[-1.0].jcs, name)
     ref = mid.jcs if mid.converged else None
     points: dict[float, LaxityPoint3D] = {0.0: _point(knee, test, flexion_deg, 0.0, R_ref, mid.q, ref) if ref else mid}
-    for s in (1.0, -1.0):
-        q = ends[s].q
-        for m in mags:
-            p = _point(knee, test, flexion_deg, s * m, R_ref, q, ref)
-            points[s * m] = p
-            if p.converged:
-                q = p.q
+
+    def solve(load: float, q_start: FloatArray) -> LaxityPoint3D:
+        return _point(knee, test, flexion_deg, load, R_ref, q_start, ref)
+    points.update(continue_outward(solve, mags, {s: ends[s].q for s in (1.0, -1.0)}))
     order = sorted(points)
     pts = tuple(points[k] for k in order)
     others = [c for c in ("flexion", "adduction", "external_rotation", "lateral", "anterior", "proximal") if c != name]

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Callable, Mapping, Protocol, Sequence, TypeVar, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -194,10 +194,7 @@ class DrawerCurve(StatusMixin):
         linkage.ModelError
             ``force_N`` is not one of the curve's forces.
         """
-        k = np.nonzero(np.isclose(self.forces_N, force_N, rtol=0.0, atol=1e-9))[0]
-        if not k.size:
-            raise lk.ModelError(f"no drawer point at {force_N!r} N; the curve has {self.forces_N.tolist()} N")
-        return float(self.translation_m[k[0]])
+        return value_at_load(self.forces_N, self.translation_m, force_N, "drawer point", " N")
 
 
 @dataclass(frozen=True, slots=True)
@@ -227,6 +224,58 @@ class HyperextensionCurve(StatusMixin):
     status: lk.SolverStatus
     message: str = ""
 
+
+
+
+# ====================================================================== shared by every bench
+class _SolvedState(Protocol):
+    """A bench state that continuation can start from: its status and configuration."""
+
+    @property
+    def converged(self) -> bool: ...
+
+    @property
+    def q(self) -> FloatArray: ...
+
+
+_State = TypeVar("_State", bound=_SolvedState)
+
+
+def value_at_load(loads: FloatArray, values: FloatArray, load: float, what: str, unit: str = "") -> float:
+    """``values[k]`` where ``loads[k]`` is ``load`` (to 1e-9; NaN if that point failed).
+
+    Raises
+    ------
+    linkage.ModelError
+        ``load`` is not one of ``loads`` (the message names ``what`` and the ``unit`` suffix).
+    """
+    k = np.nonzero(np.isclose(loads, load, rtol=0.0, atol=1e-9))[0]
+    if not k.size:
+        raise lk.ModelError(f"no {what} at {load!r}{unit}; the curve has {loads.tolist()}{unit}")
+    return float(values[k[0]])
+
+
+def midway_configuration(model: lk.Model, q_from: FloatArray, q_to: FloatArray) -> FloatArray:
+    """The configuration half-way from ``q_from`` to ``q_to`` on the configuration manifold (where
+    the bench starts the unloaded state between the two probe ends)."""
+    return np.asarray(model.integrate(q_from, 0.5 * model.difference(q_from, q_to)), dtype=float)
+
+
+def continue_outward(solve: Callable[[float, FloatArray], _State], magnitudes: Sequence[float],
+                     start_q: Mapping[float, FloatArray]) -> dict[float, _State]:
+    """The states at +- each of ``magnitudes`` (zero skipped), by continuation outward in each
+    direction: the positive loads from ``start_q[1.0]``, the negative from ``start_q[-1.0]``, each
+    state started from the last one that converged. ``solve(load, q_start)`` solves one load;
+    returns load -> state."""
+    states: dict[float, _State] = {}
+    for sign in (1.0, -1.0):
+        q = start_q[sign]
+        for magnitude in (m for m in magnitudes if m > 0.0):
+            state = solve(sign * magnitude, q)
+            states[sign * magnitude] = state
+            if state.converged:
+                q = state.q
+    return states
 
 
 def _failed_state(knee: LaxityKnee, flexion_deg: float, force_N: float, status: lk.SolverStatus,
@@ -323,8 +372,7 @@ def passive_state(knee: LaxityKnee, flexion_deg: float, *, options: lk.Equilibri
     if not (ant.converged and post.converged):
         bad = ant if not ant.converged else post
         return PassiveState(bad, math.nan, direction, ant, post, bad.status, f"probe state: {bad.message}")
-    model = knee.model
-    q_mid = model.integrate(post.q, 0.5 * model.difference(post.q, ant.q))
+    q_mid = midway_configuration(knee.model, post.q, ant.q)
     mid = solve_state(knee, flexion_deg, 0.0, direction=direction, q_start=q_mid, options=options)
     slide = float((ant.tibial_centre_m - post.tibial_centre_m) @ direction)
     return PassiveState(mid, max(slide, 0.0), direction, ant, post, mid.status, mid.message)
@@ -346,13 +394,11 @@ def drawer_curve(knee: LaxityKnee, flexion_deg: float, forces_N: Sequence[float]
                 by_force[s * f] = _failed_state(knee, flexion_deg, s * f, ps.status, f"passive state: {ps.message}")
     else:
         by_force[0.0] = ps.state
-        for s in (1.0, -1.0):
-            q = (ps.anterior_end if s > 0 else ps.posterior_end).q
-            for f in (m for m in mags if m > 0.0):
-                st = solve_state(knee, flexion_deg, s * f, direction=ps.drawer_direction, q_start=q, options=options)
-                by_force[s * f] = st
-                if st.converged:
-                    q = st.q
+
+        def solve(force_N: float, q_start: FloatArray) -> LaxityState:
+            return solve_state(knee, flexion_deg, force_N, direction=ps.drawer_direction, q_start=q_start,
+                               options=options)
+        by_force.update(continue_outward(solve, mags, {1.0: ps.anterior_end.q, -1.0: ps.posterior_end.q}))
     forces = np.array(sorted(by_force))
     states = tuple(by_force[f] for f in forces)
     ref = ps.state.tibial_centre_m
@@ -544,4 +590,4 @@ __all__ = ["LaxityKnee", "LaxityState", "PassiveState", "DrawerCurve", "PassiveP
            "LaxityReport", "PublishedLaxity", "NORMAL_KNEE_LAXITY", "ANTERIOR_89N_BAND_MM", "DRAWER_FORCES_N",
            "DRAWER_FLEXIONS_DEG", "PASSIVE_PATH_FLEXIONS_DEG", "HYPEREXTENSION_FLEXIONS_DEG", "PROBE_FORCE_N",
            "solve_state", "passive_state", "drawer_curve", "passive_path", "hyperextension_curve", "laxity_report",
-           "ReferenceKnee", "reference_knee"]
+           "value_at_load", "midway_configuration", "continue_outward", "ReferenceKnee", "reference_knee"]
