@@ -7,10 +7,10 @@ exactly one JSON document on stdout with ``--json``."""
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import Any, Mapping
 
 from linkage.compiled_fns.backend import add_backend_option, backend_fields
-from linkage.clitools import add_json_option, check_output_path, emit_json, finite_float
+from linkage.clitools import add_json_option, check_output_path, emit_json, finish_command, finite_float
 
 from . import engin_2d, imp_knee, impact_2d, laxity, patella_2d, pulse_2d
 
@@ -108,27 +108,27 @@ def cmd_imp(args: argparse.Namespace) -> int:
     if getattr(args, "html", None):
         from .views import imp_knee_page
         doc["html"] = str(imp_knee_page(args.html).path)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"IMP knee ({args.model}), deck {doc['deck']} [in, lbf]")
-        for key in ("links", "joints", "loops", "grubler_spatial", "mobility", "status"):
-            print(f"  {key}: {doc.get(key)}")
-        if doc.get("message"):
-            print(f"  message: {doc['message']}")
-        for k, v in doc["ligament_force"].items():
-            print(f"  ligament {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
-        for k, v in doc["contact_force"].items():
-            print(f"  contact {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
-        if "tension_only" in doc:
-            print("  tension-only springs (compressed ones go slack), stiffness continuation:")
-            for row in doc["tension_only"]["sweep"]:
-                lig = " ".join(f"{k}={v:8.1f}" for k, v in row["ligament_force"].items())
-                con = " ".join(f"{k}=" + ("   undet." if v is None else f"{v:8.1f}")
-                               for k, v in row["contact_force"].items())
-                print(f"    k = {row['stiffness_lbf_per_in']:8.2g} lbf/in  {row['status']:9s} {lig}  {con}  "
-                      f"slack {','.join(row['slack']) or '-'}  rotation {row['tibia_rotation_deg']:6.3f} deg")
-    return 0 if doc["status"] in ("converged", "infeasible") else 1
+    return finish_command(args, doc, _print_imp, success=("converged", "infeasible"))
+
+
+def _print_imp(doc: Mapping[str, Any], args: argparse.Namespace) -> None:
+    print(f"IMP knee ({args.model}), deck {doc['deck']} [in, lbf]")
+    for key in ("links", "joints", "loops", "grubler_spatial", "mobility", "status"):
+        print(f"  {key}: {doc.get(key)}")
+    if doc.get("message"):
+        print(f"  message: {doc['message']}")
+    for k, v in doc["ligament_force"].items():
+        print(f"  ligament {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
+    for k, v in doc["contact_force"].items():
+        print(f"  contact {k}: " + ("undetermined" if v is None else f"{v:10.2f} lbf"))
+    if "tension_only" in doc:
+        print("  tension-only springs (compressed ones go slack), stiffness continuation:")
+        for row in doc["tension_only"]["sweep"]:
+            lig = " ".join(f"{k}={v:8.1f}" for k, v in row["ligament_force"].items())
+            con = " ".join(f"{k}=" + ("   undet." if v is None else f"{v:8.1f}")
+                           for k, v in row["contact_force"].items())
+            print(f"    k = {row['stiffness_lbf_per_in']:8.2g} lbf/in  {row['status']:9s} {lig}  {con}  "
+                  f"slack {','.join(row['slack']) or '-'}  rotation {row['tibia_rotation_deg']:6.3f} deg")
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
@@ -206,29 +206,29 @@ def cmd_pulse(args: argparse.Namespace) -> int:
     check_output_path(args.plot, "--plot")
     check_output_path(getattr(args, "html", None), "--html")
     doc = pulse_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"2D knee pulse ({doc['setup']}, {doc['shape']} {doc['amplitude_N']} N, {doc['duration_s']} s, "
-              f"{doc['method']}/{doc['integrator']}, dt {doc['dt_s']} s): {doc['status']}")
-        print(f"  start: {doc['start_rule']}; free slide {1e3 * doc['start_free_slide_m']:.1f} mm")
-        print(f"  peak contact force {doc['peak_contact_force_N']:.1f} N, max extension {doc['max_extension_deg']:.2f} deg,"
-              f" hyperextension {doc['max_hyperextension_deg']:.2f} deg, wall {doc['wall_time_s']:.2f} s")
-        for k, v in doc["peak_group_force_N"].items():
-            print(f"  peak {k}: {v:.1f} N")
-        for o in doc["open_intervals"]:
-            print(f"  joint open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_pulse)
+
+
+def _print_pulse(doc: Mapping[str, Any], _args: argparse.Namespace) -> None:
+    print(f"2D knee pulse ({doc['setup']}, {doc['shape']} {doc['amplitude_N']} N, {doc['duration_s']} s, "
+          f"{doc['method']}/{doc['integrator']}, dt {doc['dt_s']} s): {doc['status']}")
+    print(f"  start: {doc['start_rule']}; free slide {1e3 * doc['start_free_slide_m']:.1f} mm")
+    print(f"  peak contact force {doc['peak_contact_force_N']:.1f} N, max extension {doc['max_extension_deg']:.2f} deg,"
+          f" hyperextension {doc['max_hyperextension_deg']:.2f} deg, wall {doc['wall_time_s']:.2f} s")
+    for k, v in doc["peak_group_force_N"].items():
+        print(f"  peak {k}: {v:.1f} N")
+    for o in doc["open_intervals"]:
+        print(f"  joint open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
 
 
 def cmd_impact(args: argparse.Namespace) -> int:
     doc = impact_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        for k, v in doc.items():
-            print(f"  {k}: {v}")
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_impact)
+
+
+def _print_impact(doc: Mapping[str, Any], _args: argparse.Namespace) -> None:
+    for k, v in doc.items():
+        print(f"  {k}: {v}")
 
 
 def kick_document(args: argparse.Namespace) -> dict[str, Any]:
@@ -255,21 +255,21 @@ def cmd_kick(args: argparse.Namespace) -> int:
     check_output_path(args.plot, "--plot")
     check_output_path(getattr(args, "html", None), "--html")
     doc = kick_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"three-body knee kick ({doc['setup']}; {args.amplitude:g} N quadriceps exp-sine, {args.duration:g} s, "
-              f"dt {args.dt:g} s): {doc['status']}")
-        band = doc["band_limited_peak_tibial_angular_acceleration_rad_s2"]
-        print(f"  peak tibial angular acceleration: raw {doc['raw_peak_tibial_angular_acceleration_rad_s2']:.0f} "
-              f"rad/s^2, {doc['band_limit_Hz']:g} Hz band-limited "
-              + ("n/a (run too short to filter)" if band is None else f"{band:.0f}")
-              + f" rad/s^2 (seed ~{doc['seed_peak_tibial_angular_acceleration_rad_s2']:.0f})")
-        print(f"  quadriceps envelope: {doc['quadriceps_envelope']}")
-        print(f"  patellar ligament k = {doc['patellar_ligament_k_N']:g} N/strain ({doc['patellar_ligament_k_source']})")
-        print(f"  peak tibio-femoral {doc['peak_tibiofemoral_force_N']:.0f} N, patello-femoral "
-              f"{doc['peak_patellofemoral_force_N']:.0f} N, least flexion {doc['min_flexion_deg']:.1f} deg")
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_kick)
+
+
+def _print_kick(doc: Mapping[str, Any], args: argparse.Namespace) -> None:
+    print(f"three-body knee kick ({doc['setup']}; {args.amplitude:g} N quadriceps exp-sine, {args.duration:g} s, "
+          f"dt {args.dt:g} s): {doc['status']}")
+    band = doc["band_limited_peak_tibial_angular_acceleration_rad_s2"]
+    print(f"  peak tibial angular acceleration: raw {doc['raw_peak_tibial_angular_acceleration_rad_s2']:.0f} "
+          f"rad/s^2, {doc['band_limit_Hz']:g} Hz band-limited "
+          + ("n/a (run too short to filter)" if band is None else f"{band:.0f}")
+          + f" rad/s^2 (seed ~{doc['seed_peak_tibial_angular_acceleration_rad_s2']:.0f})")
+    print(f"  quadriceps envelope: {doc['quadriceps_envelope']}")
+    print(f"  patellar ligament k = {doc['patellar_ligament_k_N']:g} N/strain ({doc['patellar_ligament_k_source']})")
+    print(f"  peak tibio-femoral {doc['peak_tibiofemoral_force_N']:.0f} N, patello-femoral "
+          f"{doc['peak_patellofemoral_force_N']:.0f} N, least flexion {doc['min_flexion_deg']:.1f} deg")
 
 
 def laxity_document(args: argparse.Namespace) -> dict[str, Any]:
@@ -283,24 +283,24 @@ def laxity_document(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_laxity(args: argparse.Namespace) -> int:
     doc = laxity_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"laxity bench ({doc['setup']}, {doc['law']} law): {doc['status']}")
-        print(f"  start: {doc['start_rule']}")
-        print(f"  drawer at {doc['force_N']:g} N, through the tibial centre, perpendicular to the tibial axis:")
-        for fl, a, p, sl in zip(doc["flexion_deg"], doc["anterior_mm"], doc["posterior_mm"],
-                                doc["start_free_slide_mm"]):
-            fa = "failed" if a is None else f"{a:6.2f}"
-            fp = "failed" if p is None else f"{p:6.2f}"
-            print(f"    {fl:5.1f} deg: anterior {fa} mm, posterior {fp} mm (free slide {sl if sl is None else round(sl, 2)} mm)")
-        print("  published normal knees: " + "; ".join(
-            f"{p['device']} {p['flexion_deg']:g} deg {p['force_N'] or '?'} N: {p['anterior_mm']} mm" for p in doc["published"]))
-        pp = doc["passive_path"]
-        print("  passive path (flexion: tibial u_c / femoral x_c mm): " + ", ".join(
-            f"{f:g}: {u if u is None else round(u, 1)} / {x if x is None else round(x, 1)}"
-            for f, u, x in zip(pp["flexion_deg"], pp["tibial_contact_u_mm"], pp["femoral_contact_x_mm"])))
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_laxity)
+
+
+def _print_laxity(doc: Mapping[str, Any], _args: argparse.Namespace) -> None:
+    print(f"laxity bench ({doc['setup']}, {doc['law']} law): {doc['status']}")
+    print(f"  start: {doc['start_rule']}")
+    print(f"  drawer at {doc['force_N']:g} N, through the tibial centre, perpendicular to the tibial axis:")
+    for fl, a, p, sl in zip(doc["flexion_deg"], doc["anterior_mm"], doc["posterior_mm"],
+                            doc["start_free_slide_mm"]):
+        fa = "failed" if a is None else f"{a:6.2f}"
+        fp = "failed" if p is None else f"{p:6.2f}"
+        print(f"    {fl:5.1f} deg: anterior {fa} mm, posterior {fp} mm (free slide {sl if sl is None else round(sl, 2)} mm)")
+    print("  published normal knees: " + "; ".join(
+        f"{p['device']} {p['flexion_deg']:g} deg {p['force_N'] or '?'} N: {p['anterior_mm']} mm" for p in doc["published"]))
+    pp = doc["passive_path"]
+    print("  passive path (flexion: tibial u_c / femoral x_c mm): " + ", ".join(
+        f"{f:g}: {u if u is None else round(u, 1)} / {x if x is None else round(x, 1)}"
+        for f, u, x in zip(pp["flexion_deg"], pp["tibial_contact_u_mm"], pp["femoral_contact_x_mm"])))
 
 
 def cmd_figures(args: argparse.Namespace) -> int:

@@ -4,10 +4,10 @@ prints exactly one JSON document on stdout; progress goes to stderr."""
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import Any, Mapping
 
 from linkage.clitools import (Progress, add_json_option, add_quiet_option, check_output_path, emit_json,
-                              finite_float, finite_int, to_jsonable)
+                              finish_command, finite_float, finite_int, to_jsonable)
 
 from . import knee_3d as k3
 
@@ -60,21 +60,21 @@ def pulse_document(args: argparse.Namespace) -> dict[str, Any]:
 def cmd_pulse(args: argparse.Namespace) -> int:
     check_output_path(args.plot, "--plot")
     doc = pulse_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"3D knee pulse ({doc['setup']}, {doc['reading']}, {doc['shape']} {doc['kind'] if 'kind' in doc else args.kind} "
-              f"{doc['amplitude']} {doc['amplitude_unit']}, {doc['duration_s']} s, {doc['method']}/{doc['integrator']}, "
-              f"dt {doc['dt_s']} s): {doc['status']}")
-        for c, v in doc["peak_contact_force_N"].items():
-            print(f"  peak {c} contact force: {v:.1f} N")
-        for k, v in doc["peak_ligament_force_N"].items():
-            print(f"  peak {k}: {v:.1f} N")
-        for c, opens in doc["open_intervals"].items():
-            for o in opens:
-                print(f"  {c} compartment open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
-        print(f"  wall {doc['wall_time_s']:.2f} s, energy balance {doc['energy_balance_J']:.3g} J")
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_pulse)
+
+
+def _print_pulse(doc: Mapping[str, Any], args: argparse.Namespace) -> None:
+    print(f"3D knee pulse ({doc['setup']}, {doc['reading']}, {doc['shape']} {doc['kind'] if 'kind' in doc else args.kind} "
+          f"{doc['amplitude']} {doc['amplitude_unit']}, {doc['duration_s']} s, {doc['method']}/{doc['integrator']}, "
+          f"dt {doc['dt_s']} s): {doc['status']}")
+    for c, v in doc["peak_contact_force_N"].items():
+        print(f"  peak {c} contact force: {v:.1f} N")
+    for k, v in doc["peak_ligament_force_N"].items():
+        print(f"  peak {k}: {v:.1f} N")
+    for c, opens in doc["open_intervals"].items():
+        for o in opens:
+            print(f"  {c} compartment open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
+    print(f"  wall {doc['wall_time_s']:.2f} s, energy balance {doc['energy_balance_J']:.3g} J")
 
 
 def laxity_document(args: argparse.Namespace) -> dict[str, Any]:
@@ -116,16 +116,16 @@ def laxity_document(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_laxity(args: argparse.Namespace) -> int:
     doc = laxity_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"3D knee laxity ({doc['setup']}, {doc['reading']}): {doc['status']}")
-        for a, ant, post in zip(doc["flexion_deg"], doc["anterior_mm"], doc["posterior_mm"]):
-            print(f"  drawer {a:5.1f} deg at +-{doc['force_N']:g} N: anterior {ant} mm, posterior {post} mm")
-        for r in doc["table"]:
-            print(f"  {r['test']:13s} {r['quantity']:9s} {r['flexion_deg']:5.1f} deg  published {r['published_value']}"
-                  f" ({r['published_load']})  model {r['model_value']} ({r['model_load']})  [{r['source']}]")
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_laxity)
+
+
+def _print_laxity(doc: Mapping[str, Any], _args: argparse.Namespace) -> None:
+    print(f"3D knee laxity ({doc['setup']}, {doc['reading']}): {doc['status']}")
+    for a, ant, post in zip(doc["flexion_deg"], doc["anterior_mm"], doc["posterior_mm"]):
+        print(f"  drawer {a:5.1f} deg at +-{doc['force_N']:g} N: anterior {ant} mm, posterior {post} mm")
+    for r in doc["table"]:
+        print(f"  {r['test']:13s} {r['quantity']:9s} {r['flexion_deg']:5.1f} deg  published {r['published_value']}"
+              f" ({r['published_load']})  model {r['model_value']} ({r['model_load']})  [{r['source']}]")
 
 
 def methods_document(args: argparse.Namespace) -> dict[str, Any]:
@@ -137,15 +137,15 @@ def methods_document(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_methods(args: argparse.Namespace) -> int:
     doc = methods_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"3D knee, Table 3.1 ({doc['ligament_set']}, dt {doc['dt_s']} s, to {doc['t_end_s']} s): {doc['status']}")
-        for r in doc["rows"]:
-            print(f"  {r['method']:8s} {r['integrator']:20s} medial {r['peak_medial_N']:9.2f} N ({r['medial_dev_pct']:+.2f} %)"
-                  f"  lateral {r['peak_lateral_N']:9.2f} N ({r['lateral_dev_pct']:+.2f} %)  ACL {r['peak_acl_N']:8.2f} N"
-                  f" ({r['acl_dev_pct']:+.2f} %)  {r['wall_time_s']:.2f} s")
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_methods)
+
+
+def _print_methods(doc: Mapping[str, Any], _args: argparse.Namespace) -> None:
+    print(f"3D knee, Table 3.1 ({doc['ligament_set']}, dt {doc['dt_s']} s, to {doc['t_end_s']} s): {doc['status']}")
+    for r in doc["rows"]:
+        print(f"  {r['method']:8s} {r['integrator']:20s} medial {r['peak_medial_N']:9.2f} N ({r['medial_dev_pct']:+.2f} %)"
+              f"  lateral {r['peak_lateral_N']:9.2f} N ({r['lateral_dev_pct']:+.2f} %)  ACL {r['peak_acl_N']:8.2f} N"
+              f" ({r['acl_dev_pct']:+.2f} %)  {r['wall_time_s']:.2f} s")
 
 
 def sensitivity_document(args: argparse.Namespace) -> dict[str, Any]:
@@ -162,14 +162,14 @@ def sensitivity_document(args: argparse.Namespace) -> dict[str, Any]:
 def cmd_sensitivity(args: argparse.Namespace) -> int:
     check_output_path(args.out, "--out")
     doc = sensitivity_document(args)
-    if args.json:
-        emit_json(doc)
-    else:
-        print(f"3D knee sensitivity ({doc['runs']} runs, {doc['resumed']} resumed, {doc['executor']}): {doc['status']}")
-        for o in doc["outputs"]:
-            for p in doc["parameters"]:
-                print(f"  {o:20s} {p:28s} S1 {doc['first_order'][o][p]}  ST {doc['total'][o][p]}")
-    return 0 if doc["status"] == "converged" else 1
+    return finish_command(args, doc, _print_sensitivity)
+
+
+def _print_sensitivity(doc: Mapping[str, Any], _args: argparse.Namespace) -> None:
+    print(f"3D knee sensitivity ({doc['runs']} runs, {doc['resumed']} resumed, {doc['executor']}): {doc['status']}")
+    for o in doc["outputs"]:
+        for p in doc["parameters"]:
+            print(f"  {o:20s} {p:28s} S1 {doc['first_order'][o][p]}  ST {doc['total'][o][p]}")
 
 
 def cmd_figures(args: argparse.Namespace) -> int:

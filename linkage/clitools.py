@@ -18,7 +18,8 @@ Options
     out-of-range values (argparse names the option in the message); :func:`parse_finite` for
     numbers inside compound arguments; :func:`check_output_path` to refuse an unwritable output
     before a run starts; :func:`check_max_steps` to refuse a run of more steps than ``--max-steps``;
-    :func:`add_json_option`, :func:`add_quiet_option`, :func:`add_max_steps_option`.
+    :func:`add_json_option`, :func:`add_quiet_option`, :func:`add_max_steps_option`;
+    :func:`finish_command` prints a command's document (JSON or text) and gives its exit code.
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import IO, Any, Callable, NoReturn
+from typing import IO, Any, Callable, Collection, Mapping, NoReturn
 
 
 from .exceptions import UsageError
@@ -58,6 +59,19 @@ def emit_json(document: Any, *, indent: int | None = 2, stream: IO[str] | None =
 def write_json(path: str | os.PathLike[str], document: Any, *, indent: int | None = 2) -> None:
     """Write ``document`` to the file ``path`` (UTF-8; never NaN or Infinity)."""
     Path(path).write_text(dumps_json(document, indent=indent) + "\n", encoding="utf-8")
+
+
+def finish_command(args: argparse.Namespace, document: Mapping[str, Any],
+                   print_text: Callable[[Mapping[str, Any], argparse.Namespace], None], *,
+                   success: Collection[str] = ("converged",)) -> int:
+    """End a subcommand: print ``document`` as the one JSON document with ``--json``
+    (``args.json``), else as text by ``print_text(document, args)``. Returns the exit code: 0 when
+    ``document["status"]`` is one of ``success``, else 1."""
+    if args.json:
+        emit_json(document)
+    else:
+        print_text(document, args)
+    return 0 if document["status"] in success else 1
 
 
 # ====================================================================== progress
