@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -536,47 +536,55 @@ def seed_001_findings(setup: LigamentSetup | None = None, *, dt_s: float = 1e-4,
                            f"{bad[0].amplitude_N:g} N / {bad[0].duration_s:g} s: {bad[0].message}")
         return None
 
+    def on_main_run(key: str, statement: str, criterion: str,
+                    judge: Callable[[], tuple[bool, Mapping[str, float | None]]]) -> Finding:
+        """A finding judged on the 100 N / 0.15 s run by ``judge() -> (reproduced, numbers)``
+        (that run's failure if it failed)."""
+        f = failed(key, statement, criterion, [main])
+        if f is not None:
+            return f
+        reproduced, numbers = judge()
+        return Finding(key, statement, criterion, reproduced, numbers, lk.SolverStatus.CONVERGED)
+
     k_turn = (turning_point(main.t_s, main.flexion_deg)[1] if main.converged else None)
     k_end = int(np.argmin(main.flexion_deg)) if k_turn is None else k_turn
-    st1 = "ACL, MCL and LCL lengthen and the PCL shortens when the knee is extended dynamically"
-    cr1 = "mean bundle length of each group at the turning point vs the start, 100 N / 0.15 s"
-    f = failed("length_changes", st1, cr1, [main])
-    if f is None:
+
+    def length_changes() -> tuple[bool, Mapping[str, float | None]]:
         ch = {g: float(main.group_length_m(g)[k_end] / main.group_length_m(g)[0] - 1.0) for g in main.ligament_groups}
         ok = all(ch.get(g, 0.0) > 0 for g in ("ACL", "MCL", "LCL")) and ch.get("PCL", 0.0) < 0
-        f = Finding("length_changes", st1, cr1, ok, {f"{g}_change_pct": 100.0 * v for g, v in ch.items()},
-                    lk.SolverStatus.CONVERGED)
-    out.append(f)
-    st2 = "the ACL carries substantially more load than the LCL and the MCL"
-    cr2 = "peak ACL tension > 2 x the larger collateral peak, 100 N / 0.15 s"
-    f = failed("acl_above_collaterals", st2, cr2, [main])
-    if f is None:
+        return ok, {f"{g}_change_pct": 100.0 * v for g, v in ch.items()}
+    out.append(on_main_run(
+        "length_changes", "ACL, MCL and LCL lengthen and the PCL shortens when the knee is extended dynamically",
+        "mean bundle length of each group at the turning point vs the start, 100 N / 0.15 s", length_changes))
+
+    def acl_above_collaterals() -> tuple[bool, Mapping[str, float | None]]:
         P = main.peak_group_force_N
         coll = max(P.get("MCL", 0.0), P.get("LCL", 0.0))
         ratio = P.get("ACL", 0.0) / coll if coll > 0 else math.inf
-        f = Finding("acl_above_collaterals", st2, cr2, ratio > 2.0,
-                    {"peak_ACL_N": P.get("ACL"), "peak_MCL_N": P.get("MCL"), "peak_LCL_N": P.get("LCL"),
-                     "ratio": ratio}, lk.SolverStatus.CONVERGED)
-    out.append(f)
-    st3 = "the ACL force and the contact force are comparable"
-    cr3 = "peak contact force / peak ACL tension within [1/3, 3], 100 N / 0.15 s"
-    f = failed("acl_comparable_to_contact", st3, cr3, [main])
-    if f is None:
+        return ratio > 2.0, {"peak_ACL_N": P.get("ACL"), "peak_MCL_N": P.get("MCL"), "peak_LCL_N": P.get("LCL"),
+                             "ratio": ratio}
+    out.append(on_main_run(
+        "acl_above_collaterals", "the ACL carries substantially more load than the LCL and the MCL",
+        "peak ACL tension > 2 x the larger collateral peak, 100 N / 0.15 s", acl_above_collaterals))
+
+    def acl_comparable_to_contact() -> tuple[bool, Mapping[str, float | None]]:
         acl = main.peak_group_force_N.get("ACL", 0.0)
         ratio = main.peak_contact_force_N / acl if acl > 0 else math.inf
-        f = Finding("acl_comparable_to_contact", st3, cr3, 1.0 / 3.0 <= ratio <= 3.0,
-                    {"peak_contact_N": main.peak_contact_force_N, "peak_ACL_N": acl, "ratio": ratio},
-                    lk.SolverStatus.CONVERGED)
-    out.append(f)
-    st4 = "the femoral and tibial contact paths differ (rolling and sliding)"
-    cr4 = "from the start to the turning point both contact points move > 1 mm, by amounts > 1 mm apart"
-    f = failed("contact_paths_differ", st4, cr4, [main])
-    if f is None:
+        return 1.0 / 3.0 <= ratio <= 3.0, {"peak_contact_N": main.peak_contact_force_N, "peak_ACL_N": acl,
+                                           "ratio": ratio}
+    out.append(on_main_run(
+        "acl_comparable_to_contact", "the ACL force and the contact force are comparable",
+        "peak contact force / peak ACL tension within [1/3, 3], 100 N / 0.15 s", acl_comparable_to_contact))
+
+    def contact_paths_differ() -> tuple[bool, Mapping[str, float | None]]:
         dx = abs(float(main.femoral_contact_x_m[k_end] - main.femoral_contact_x_m[0]))
         du = abs(float(main.tibial_contact_u_m[k_end] - main.tibial_contact_u_m[0]))
-        f = Finding("contact_paths_differ", st4, cr4, dx > 1e-3 and du > 1e-3 and abs(dx - du) > 1e-3,
-                    {"femoral_travel_mm": 1e3 * dx, "tibial_travel_mm": 1e3 * du}, lk.SolverStatus.CONVERGED)
-    out.append(f)
+        return dx > 1e-3 and du > 1e-3 and abs(dx - du) > 1e-3, {"femoral_travel_mm": 1e3 * dx,
+                                                                  "tibial_travel_mm": 1e3 * du}
+    out.append(on_main_run(
+        "contact_paths_differ", "the femoral and tibial contact paths differ (rolling and sliding)",
+        "from the start to the turning point both contact points move > 1 mm, by amounts > 1 mm apart",
+        contact_paths_differ))
     for key, statement, series, label in (
             ("turning_sooner_shorter_pulse", "for a fixed amplitude, the shorter the pulse the sooner the turning point",
              [runs[(100.0, float(d))] for d in sorted(durations_s)], "duration"),
@@ -597,13 +605,12 @@ def seed_001_findings(setup: LigamentSetup | None = None, *, dt_s: float = 1e-4,
                         lk.SolverStatus.CONVERGED if rising is not None else lk.SolverStatus.MAX_ITER,
                         "" if rising is not None else f"a run ended before its turning point ({t_end_s:g} s)")
         out.append(f)
-    st7 = "hyperextension within a few degrees (up to 6 deg allowed for illustration, 1-3 deg tolerable)"
-    cr7 = f"largest hyperextension <= {SEED_HYPEREXTENSION_DEG:g} deg, 100 N / 0.15 s"
-    f = failed("hyperextension", st7, cr7, [main])
-    if f is None:
-        f = Finding("hyperextension", st7, cr7, main.max_hyperextension_deg <= SEED_HYPEREXTENSION_DEG,
-                    {"max_hyperextension_deg": main.max_hyperextension_deg}, lk.SolverStatus.CONVERGED)
-    out.append(f)
+    out.append(on_main_run(
+        "hyperextension",
+        "hyperextension within a few degrees (up to 6 deg allowed for illustration, 1-3 deg tolerable)",
+        f"largest hyperextension <= {SEED_HYPEREXTENSION_DEG:g} deg, 100 N / 0.15 s",
+        lambda: (main.max_hyperextension_deg <= SEED_HYPEREXTENSION_DEG,
+                 {"max_hyperextension_deg": main.max_hyperextension_deg})))
     bad = [x for x in out if not x.converged]
     return FindingsTable(setup.name, tuple(out), float(dt_s), method, bad[0].status if bad else lk.SolverStatus.CONVERGED,
                          f"{len(bad)} findings not evaluated" if bad else "converged")
