@@ -10,7 +10,7 @@ to :func:`linkage.view` directly (``drawing=``, ``overlays=``) or implements
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,6 +18,13 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import ModelError
 
 FloatArray = NDArray[np.float64]
+
+
+def _set_read_only(obj: object, **arrays: NDArray[Any]) -> None:
+    """Set the fields of the frozen dataclass ``obj`` to ``arrays``, each made read-only."""
+    for name, arr in arrays.items():
+        arr.setflags(write=False)
+        object.__setattr__(obj, name, arr)
 
 
 def _points(value: ArrayLike, what: str, *, min_points: int = 1) -> FloatArray:
@@ -72,9 +79,7 @@ class Mesh:
             raise ModelError(f"mesh {self.name!r}: face indices must lie in [0, {len(v) - 1}]")
         if not 0.0 < self.opacity <= 1.0:
             raise ModelError(f"mesh {self.name!r}: opacity must be in (0, 1], got {self.opacity!r}")
-        f.setflags(write=False)
-        object.__setattr__(self, "vertices", v)
-        object.__setattr__(self, "faces", f)
+        _set_read_only(self, vertices=v, faces=f)
 
 
 @dataclass(frozen=True)
@@ -114,10 +119,7 @@ class LineOverlay:
         v = np.array(self.value, dtype=float).reshape(-1)
         if v.shape != (p.shape[0],):
             raise ModelError(f"overlay {self.name!r}: value needs one entry per frame ({p.shape[0]}), got {v.shape}")
-        p.setflags(write=False)
-        v.setflags(write=False)
-        object.__setattr__(self, "points", p)
-        object.__setattr__(self, "value", v)
+        _set_read_only(self, points=p, value=v)
 
 
 @dataclass(frozen=True)
@@ -141,10 +143,7 @@ class ArrowOverlay:
                              f"got {o.shape} and {v.shape}")
         if not np.isfinite(self.scale) or self.scale <= 0:
             raise ModelError(f"arrow {self.name!r}: scale must be positive, got {self.scale!r}")
-        o.setflags(write=False)
-        v.setflags(write=False)
-        object.__setattr__(self, "origin", o)
-        object.__setattr__(self, "vector", v)
+        _set_read_only(self, origin=o, vector=v)
 
 
 @dataclass(frozen=True)

@@ -567,29 +567,17 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
 
 def all_world_points(scene: Scene) -> FloatArray:
     """Every drawn point at every frame (world [m]), shape (m, 3): for bounds and the 2D test."""
-    chunks = []
-    for k in range(scene.n_frames):
-        for b in scene.bodies:
-            for line in b.lines:
-                chunks.append(scene.to_world(b.name, line.points, k))
-            for mesh in b.meshes:
-                chunks.append(scene.to_world(b.name, mesh.vertices, k))
-        for p in scene.pairs:
-            for line in p.lines1:
-                chunks.append(scene.to_world(p.body1, line.points, k))
-            for line in p.lines2:
-                chunks.append(scene.to_world(p.body2, line.points, k))
-            for mesh in p.meshes1:
-                chunks.append(scene.to_world(p.body1, mesh.vertices, k))
-            for mesh in p.meshes2:
-                chunks.append(scene.to_world(p.body2, mesh.vertices, k))
-        for j in scene.joints:
-            chunks.append(scene.to_world(j.body, j.origin, k))
-        for e in scene.elements:
-            chunks.append(scene.to_world(e.body_a, e.p_a, k))
-            chunks.append(scene.to_world(e.body_b, e.p_b, k))
-        for pt in scene.points:
-            chunks.append(scene.to_world(pt.body, pt.position, k))
+    in_body: list[tuple[str, ArrayLike]] = []        # (body, its points in body coordinates)
+    for b in scene.bodies:
+        in_body += [(b.name, line.points) for line in b.lines] + [(b.name, mesh.vertices) for mesh in b.meshes]
+    for p in scene.pairs:
+        in_body += [(p.body1, line.points) for line in p.lines1] + [(p.body2, line.points) for line in p.lines2]
+        in_body += [(p.body1, mesh.vertices) for mesh in p.meshes1] + [(p.body2, mesh.vertices) for mesh in p.meshes2]
+    in_body += [(j.body, j.origin) for j in scene.joints]
+    for e in scene.elements:
+        in_body += [(e.body_a, e.p_a), (e.body_b, e.p_b)]
+    in_body += [(pt.body, pt.position) for pt in scene.points]
+    chunks = [scene.to_world(body, points, k) for k in range(scene.n_frames) for body, points in in_body]
     for ov in scene.overlays:
         if isinstance(ov, LineOverlay):
             chunks.append(ov.points.reshape(-1, 3))
