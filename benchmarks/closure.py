@@ -9,38 +9,29 @@ least-squares solve (the size of the knee's Newton system). Targets on a 2-core 
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 import linkage as lk
 from linkage import mechanisms as M
+from timing import best_of
 
-
-def best_of(fn, repeats: int = 7, number: int = 50) -> float:
-    """Best mean time per call [s] over ``repeats`` batches of ``number`` calls."""
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / number)
-    return best
+#: Batches per timing (the best batch's mean is reported).
+REPEATS = 7
 
 
 def main() -> None:
     rng = np.random.default_rng(7)
     A = rng.standard_normal((22, 22))
     b = rng.standard_normal(22)
-    t_lstsq = best_of(lambda: np.linalg.lstsq(A, b, rcond=None), number=500)
-    t_closed = best_of(lambda: M.four_bar_positions(0.15, 0.45, 0.35, 0.5, 0.9), number=500)
+    t_lstsq = best_of(lambda: np.linalg.lstsq(A, b, rcond=None), REPEATS, number=500)
+    t_closed = best_of(lambda: M.four_bar_positions(0.15, 0.45, 0.35, 0.5, 0.9), REPEATS, number=500)
     print(f"baseline: closed-form four-bar position {1e6 * t_closed:8.1f} us; "
           f"22x22 numpy lstsq {1e6 * t_lstsq:8.1f} us")
 
     fb = M.four_bar().compile()
     q_fb = lk.close_loops(fb, inputs={"A": 0.6}).q
-    t_fb = best_of(lambda: lk.close_loops(fb, q_fb, {"A": 0.61}))
-    t_fb_sweep = best_of(lambda: lk.sweep(fb, "A", np.linspace(0.6, 0.6 + 2 * np.pi, 101), q_fb), number=3)
+    t_fb = best_of(lambda: lk.close_loops(fb, q_fb, {"A": 0.61}), REPEATS, number=50)
+    t_fb_sweep = best_of(lambda: lk.sweep(fb, "A", np.linspace(0.6, 0.6 + 2 * np.pi, 101), q_fb), REPEATS, number=3)
     print(f"four-bar: closure from a neighbour {1e6 * t_fb:8.1f} us ({t_fb / t_closed:6.1f} x closed form); "
           f"100-step sweep {1e3 * t_fb_sweep:6.2f} ms ({1e6 * t_fb_sweep / 100:6.1f} us/step)")
 
@@ -49,7 +40,7 @@ def main() -> None:
     topo = lk.topology(model)
     q_near = model.integrate(model.design_q, 1e-3 * rng.standard_normal(model.nv))
     res = lk.close_loops(model, q_near)
-    t_knee = best_of(lambda: lk.close_loops(model, q_near))
+    t_knee = best_of(lambda: lk.close_loops(model, q_near), REPEATS, number=50)
     print(f"knee topology ({topo.links} links, {topo.loops} loops, nv = {model.nv}): closure from a "
           f"neighbour {1e6 * t_knee:8.1f} us, {res.iterations} iterations "
           f"({t_knee / t_lstsq:5.1f} x one lstsq); target 500 us -> {'met' if t_knee < 5e-4 else 'NOT met'}")
@@ -60,7 +51,7 @@ def main() -> None:
     th0 = lk.joint_values(slack, slack.design_q)["med_R1"][0]
     values = th0 + np.radians(np.linspace(0.0, 20.0, 101))
     sw = lk.sweep(slack, "med_R1", values)
-    t_sweep = best_of(lambda: lk.sweep(slack, "med_R1", values), number=3)
+    t_sweep = best_of(lambda: lk.sweep(slack, "med_R1", values), REPEATS, number=3)
     print(f"knee topology, one ligament slack ({lk.topology(slack).links} links, {lk.topology(slack).loops} loops): "
           f"100-step sweep {1e3 * t_sweep:6.2f} ms ({1e6 * t_sweep / 100:6.1f} us/step, "
           f"{sw.iterations.sum()} Newton iterations, status {sw.status.value}); target 50 ms -> "

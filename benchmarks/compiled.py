@@ -34,19 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import linkage as lk  # noqa: E402
 from linkage import mechanisms as M  # noqa: E402
+from timing import best_of  # noqa: E402
 
 BACKENDS = ("python", "compiled", "compiled-c")
-
-
-def best_of(fn: Callable[[], Any], repeats: int = 5, number: int = 20) -> float:
-    """Best mean time per call [s] over ``repeats`` batches of ``number`` calls."""
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / number)
-    return best
 
 
 def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str, scale: float,
