@@ -202,9 +202,22 @@ def impact_document(args: argparse.Namespace) -> dict[str, Any]:
     return doc
 
 
-def cmd_pulse(args: argparse.Namespace) -> int:
+def _check_run_outputs(args: argparse.Namespace) -> None:
+    """Refuse an unwritable ``--plot`` or ``--html`` file before a dynamic run starts."""
     check_output_path(args.plot, "--plot")
     check_output_path(getattr(args, "html", None), "--html")
+
+
+def _add_run_output_options(parser: argparse.ArgumentParser) -> None:
+    """``--html``, ``--backend`` and ``--json``: the options the dynamic 2D runs end with."""
+    parser.add_argument("--html", default=None, metavar="FILE",
+                        help="write a page of the knee in motion (linkage.view; default: no page)")
+    add_backend_option(parser)
+    add_json_option(parser)
+
+
+def cmd_pulse(args: argparse.Namespace) -> int:
+    _check_run_outputs(args)
     doc = pulse_document(args)
     return finish_command(args, doc, _print_pulse)
 
@@ -252,8 +265,7 @@ def kick_document(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def cmd_kick(args: argparse.Namespace) -> int:
-    check_output_path(args.plot, "--plot")
-    check_output_path(getattr(args, "html", None), "--html")
+    _check_run_outputs(args)
     doc = kick_document(args)
     return finish_command(args, doc, _print_kick)
 
@@ -338,10 +350,7 @@ def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse
     p.add_argument("--gravity", action="store_true", help="include gravity (default: off, as the seed)")
     p.add_argument("--plot", default=None, metavar="FILE",
                    help="write a figure of the response to FILE (default: no figure)")
-    p.add_argument("--html", default=None, metavar="FILE",
-                   help="write a page of the knee in motion (linkage.view; default: no page)")
-    add_backend_option(p)
-    add_json_option(p)
+    _add_run_output_options(p)
     p.set_defaults(func=cmd_pulse)
     q = knee_subparsers.add_parser("impact", help="2D knee: classical (and finite-duration) impact")
     q.add_argument("--setup", choices=setups, default=default, help=setup_help)
@@ -368,10 +377,7 @@ def register_knee_commands(knee_subparsers: "argparse._SubParsersAction[argparse
     k.add_argument("--ligaments", choices=setups, default=default, help=setup_help)
     k.add_argument("--series", action="store_true", help="include the time series in the JSON (default: peaks only)")
     k.add_argument("--plot", default=None, metavar="FILE", help="write a figure to FILE (default: no figure)")
-    k.add_argument("--html", default=None, metavar="FILE",
-                   help="write a page of the knee in motion (linkage.view; default: no page)")
-    add_backend_option(k)
-    add_json_option(k)
+    _add_run_output_options(k)
     k.set_defaults(func=cmd_kick)
     lx = knee_subparsers.add_parser("laxity", help="2D knee: drawer test, passive path, hyperextension (static)")
     lx.add_argument("--setup", choices=setups, default=default, help=setup_help)
