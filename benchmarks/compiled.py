@@ -66,7 +66,8 @@ def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str
 
 def knee_pulse(quick: bool) -> None:
     from knee_models import engin_2d as E
-    wave = E.pulse_waveform("rectangular", 100.0, 0.15)
+    from knee_models.pulse_2d import pulse_waveform
+    wave = pulse_waveform("rectangular", 100.0, 0.15)
     load = lk.TimeForce("pulse", "tibia_com", wave, (1.0, 0.0, 0.0), frame="body")
     knee = E.build_knee(extra_elements=(load,))
     cases = [("newmark", "rk4"), ("ede", "euler"), ("ede", "semi_implicit_euler"), ("ede", "rk4"),

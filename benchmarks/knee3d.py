@@ -19,14 +19,21 @@ from knee_models import knee_3d_sensitivity as ks
 TARGET_S = 0.5
 
 
-def method_runs(dt: float) -> list[tuple[str, str, float, int, float, float, str]]:
+def method_runs(dt: float, backend: str) -> list[tuple[str, str, float, float, int, float, float, str, str]]:
+    """(method, integrator, wall [s], build [s], evaluations, lateral peak [N], ACL peak [N], status,
+    backend that ran) per method run; a compiled run is repeated once its functions are built, so
+    that its wall time is the cached one."""
     pulse = k3.Pulse("anterior", 100.0, 0.1)
     out = []
     for method, integ in k3.METHOD_RUNS:
-        r = k3.pulse_response_3d(pulse=pulse, method=method, integrator="rk4" if integ == "-" else integ, dt_s=dt,
-                                 t_end_s=0.2)
-        out.append((method, integ, r.wall_time_s, r.function_evaluations, r.peak_contact_force_N["lateral"],
-                    r.peak_ligament_force_N["ACL"], r.status_value))
+        kw = dict(pulse=pulse, method=method, integrator="rk4" if integ == "-" else integ, dt_s=dt, t_end_s=0.2,
+                  backend=backend)
+        r = k3.pulse_response_3d(**kw)   # type: ignore[arg-type]
+        build = r.build_time_s
+        if build > 0.0:
+            r = k3.pulse_response_3d(**kw)   # type: ignore[arg-type]
+        out.append((method, integ, r.wall_time_s, build, r.function_evaluations, r.peak_contact_force_N["lateral"],
+                    r.peak_ligament_force_N["ACL"], r.status_value, r.backend))
     return out
 
 
@@ -44,15 +51,19 @@ def main() -> int:
     ap.add_argument("--dt", type=float, default=1e-3)
     ap.add_argument("--samples", type=int, default=4)
     args = ap.parse_args()
-    rows = method_runs(args.dt)
-    fastest = min(r[2] for r in rows)
+    py = method_runs(args.dt, "python")
+    co = method_runs(args.dt, "compiled")
     print(f"0.2 s run, 100 N / 0.1 s anterior pulse, dt = {args.dt:g} s ({int(round(0.2 / args.dt))} steps); "
-          f"target {TARGET_S} s per run (compiled backend)")
-    print(f"{'method':8s} {'integ':19s} {'wall [s]':>8s} {'/fastest':>8s} {'/target':>8s} {'evals':>6s} "
-          f"{'lat max [N]':>11s} {'ACL max [N]':>11s} status")
-    for method, integ, wall, evals, lat, acl, status in rows:
-        print(f"{method:8s} {integ:19s} {wall:8.2f} {wall / fastest:8.2f} {wall / TARGET_S:8.2f} {evals:6d} "
-              f"{lat:11.1f} {acl:11.1f} {status} {'met' if wall <= TARGET_S else 'MISSED'}")
+          f"target {TARGET_S} s per run with the compiled backend")
+    print(f"{'method':8s} {'integ':19s} {'python [s]':>10s} {'compiled [s]':>12s} {'py/comp':>7s} {'build [s]':>9s} "
+          f"{'evals':>6s} {'lat max [N]':>11s} {'ACL max [N]':>11s} {'d peaks':>8s} status")
+    for p, c in zip(py, co):
+        method, integ, wall_p, _, _, lat_p, acl_p, st_p, _ = p
+        _, _, wall_c, build, evals, lat, acl, st_c, ran = c
+        dpeak = max(abs(lat - lat_p) / max(abs(lat_p), 1e-12), abs(acl - acl_p) / max(abs(acl_p), 1e-12))
+        print(f"{method:8s} {integ:19s} {wall_p:10.2f} {wall_c:12.3f} {wall_p / wall_c:7.1f} {build:9.2f} {evals:6d} "
+              f"{lat:11.1f} {acl:11.1f} {dpeak:8.1e} {st_p}/{st_c} ({ran}) "
+              f"{'met' if wall_c <= TARGET_S else 'MISSED'}")
     print()
     one, n = throughput(args.samples, 1)
     two, _ = throughput(args.samples, 2)

@@ -8,6 +8,7 @@ from typing import Any
 
 from linkage.clitools import (Progress, add_json_option, add_quiet_option, check_output_path, emit_json,
                               finite_float, finite_int, to_jsonable)
+from linkage.compiled_fns.backend import add_backend_option
 
 from . import knee_3d as k3
 
@@ -43,7 +44,7 @@ def pulse_document(args: argparse.Namespace) -> dict[str, Any]:
     with Progress("knee3d pulse", "steps", quiet=args.quiet) as bar:
         r = k3.pulse_response_3d(_config(args, args.coordinates), pulse, method=args.method,
                                  integrator=args.integrator, dt_s=args.dt, t_end_s=args.t_end, start=args.start,
-                                 progress=bar)
+                                 progress=bar, backend=args.backend)
     doc: dict[str, Any] = dict(r.as_dict())
     doc.update(setup=r.ligament_set, shape=pulse.shape, amplitude=pulse.amplitude,
                amplitude_unit="N" if pulse.is_force else "N m", duration_s=pulse.duration_s, start=args.start,
@@ -73,7 +74,7 @@ def cmd_pulse(args: argparse.Namespace) -> int:
         for c, opens in doc["open_intervals"].items():
             for o in opens:
                 print(f"  {c} compartment open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
-        print(f"  wall {doc['wall_time_s']:.2f} s, energy balance {doc['energy_balance_J']:.3g} J")
+        print(f"  backend {doc['backend']} (build {doc['build_time_s']:.2f} s), wall {doc['wall_time_s']:.2f} s, energy balance {doc['energy_balance_J']:.3g} J")
     return 0 if doc["status"] == "converged" else 1
 
 
@@ -199,6 +200,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="joint coordinates the output reports")
     p.add_argument("--start", choices=("rest", "full_extension"), default="rest", help="initial state")
     p.add_argument("--plot", default=None, help="write the figure (PNG) here")
+    add_backend_option(p)
     add_json_option(p)
     add_quiet_option(p)
     p.set_defaults(func=cmd_pulse)

@@ -930,6 +930,9 @@ class Knee3DResponse(StatusMixin):
     status: lk.SolverStatus
     message: str = ""
     q: FloatArray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
+    backend: str = "python"
+    build_time_s: float = 0.0
+    backend_message: str = ""
 
     @property
     def energy_balance_J(self) -> FloatArray:
@@ -975,7 +978,8 @@ class Knee3DResponse(StatusMixin):
                 "energy_balance_J": float(np.max(np.abs(self.energy_balance_J))) if self.t_s.size else 0.0,
                 "max_closure_residual": self.max_closure_residual, "steps": self.steps,
                 "function_evaluations": self.function_evaluations, "newton_iterations": self.newton_iterations,
-                "wall_time_s": self.wall_time_s, "status": self.status_value, "message": self.message})
+                "wall_time_s": self.wall_time_s, "backend": self.backend, "build_time_s": self.build_time_s,
+                "backend_message": self.backend_message, "status": self.status_value, "message": self.message})
 
 
 def _open_intervals(events: Sequence[lk.ContactEvent]) -> dict[str, tuple[ContactInterval, ...]]:
@@ -1036,13 +1040,14 @@ def response_from_result(knee: Knee3D, res: lk.SimulationResult, *, pulse: Pulse
         {g: float(np.max(v)) if n else math.nan for g, v in lig.items()},
         {c: float(np.max(v)) if n else math.nan for c, v in contact.items()},
         res.max_closure_residual, int(res.steps), int(res.function_evaluations), int(np.sum(res.newton_iterations)),
-        float(res.wall_time_s), status, message, np.array(res.q))
+        float(res.wall_time_s), status, message, np.array(res.q), res.backend, float(res.build_time_s),
+        res.backend_message)
 
 
 def pulse_response_3d(config: Knee3DConfig | None = None, pulse: Pulse | None = None, *, method: str = "mde",
                       integrator: str = "rk4", dt_s: float = 1e-3, t_end_s: float | None = None,
                       start: str = "rest", restitution: float = 0.0, output_every: int = 1,
-                      loads: Sequence[Any] = (), progress: Any = None) -> Knee3DResponse:
+                      loads: Sequence[Any] = (), progress: Any = None, backend: str = "auto") -> Knee3DResponse:
     """Response of the knee to ``pulse`` (default: 100 N anterior, rectangular, 0.05 s, at the
     tibial centre of mass) from rest.
 
@@ -1069,6 +1074,8 @@ def pulse_response_3d(config: Knee3DConfig | None = None, pulse: Pulse | None = 
         from the start (the rest state includes them).
     progress : callable, optional
         ``progress(done, total)`` (e.g. :class:`linkage.clitools.Progress`).
+    backend : {'auto', 'python', 'compiled', 'compiled-c'}
+        Numerics of :func:`linkage.simulate` (the response carries what ran and the build time).
 
     Returns
     -------
@@ -1088,7 +1095,7 @@ def pulse_response_3d(config: Knee3DConfig | None = None, pulse: Pulse | None = 
     t_end = 2.0 * (p.start_s + p.duration_s) if t_end_s is None else float(t_end_s)
     q0 = start_configuration(knee, start)
     opts = simulation_options_3d(method, integrator, restitution=restitution, output_every=output_every)
-    res = lk.simulate(knee.model, q0, None, t_end, dt_s, opts, progress=progress)
+    res = lk.simulate(knee.model, q0, None, t_end, dt_s, opts, progress=progress, backend=backend)
     return response_from_result(knee, res, pulse=p, dt_s=dt_s, t_end_s=t_end)
 
 

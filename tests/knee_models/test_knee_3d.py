@@ -234,3 +234,24 @@ def test_general_explicit_surfaces_give_the_same_knee():
         Ra, pa = ka.tibia_pose(qa)
         Rb, pb = kb.tibia_pose(qb)
         assert np.max(np.abs(Ra - Rb)) < 1e-8 and np.max(np.abs(pa - pb)) < 1e-9
+
+
+def test_compiled_and_python_backends_agree_through_contact_events():
+    """The varus run (the lateral compartment opens and closes again) on both backends: the same
+    events within 1e-9 s, the same motion and contact forces (issue 11's agreement rule)."""
+    pulse = k3.Pulse("varus", 25.0, 0.04, shape="exp-sine")
+    cfg = k3.Knee3DConfig(geometry=k3.seed002_geometry("valley"))
+    runs = {be: k3.pulse_response_3d(cfg, pulse=pulse, method="mde", dt_s=1e-3, t_end_s=0.1, backend=be)
+            for be in ("python", "compiled")}
+    py, co = runs["python"], runs["compiled"]
+    assert py.backend == "python" and co.backend.startswith("compiled") and co.backend_message == ""
+    assert py.converged and co.converged and len(py.events) == len(co.events) >= 2
+    for a, b in zip(py.events, co.events):
+        assert (a.pair, a.kind) == (b.pair, b.kind) and abs(a.t - b.t) < 1e-9
+    assert np.max(np.abs(py.q - co.q)) < 1e-9   # measured 1.3e-10 (m and rad) over 100 steps
+    # forces are stiffness times stretch: the ligaments' ~1e6 N/m turn the state difference into
+    # ~1e-8 relative (measured 1.2e-8 on the ACL, 1.3e-8 on the lateral contact)
+    series = [(py.contact_force_N[c], co.contact_force_N[c]) for c in k3.CONDYLES]
+    series += [(py.ligament_force_N[g], co.ligament_force_N[g]) for g in py.ligament_force_N]
+    for f, g in series:
+        assert np.max(np.abs(f - g)) < 1e-7 * max(1.0, float(np.max(np.abs(f))))
