@@ -34,19 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import linkage as lk  # noqa: E402
 from linkage import mechanisms as M  # noqa: E402
+from timing import best_of  # noqa: E402
 
 BACKENDS = ("python", "compiled", "compiled-c")
-
-
-def best_of(fn: Callable[[], Any], repeats: int = 5, number: int = 20) -> float:
-    """Best mean time per call [s] over ``repeats`` batches of ``number`` calls."""
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / number)
-    return best
 
 
 def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str, scale: float,
@@ -66,7 +56,8 @@ def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str
 
 def knee_pulse(quick: bool) -> None:
     from knee_models import engin_2d as E
-    wave = E.pulse_waveform("rectangular", 100.0, 0.15)
+    from knee_models.pulse_2d import pulse_waveform
+    wave = pulse_waveform("rectangular", 100.0, 0.15)
     load = lk.TimeForce("pulse", "tibia_com", wave, (1.0, 0.0, 0.0), frame="body")
     knee = E.build_knee(extra_elements=(load,))
     cases = [("newmark", "rk4"), ("ede", "euler"), ("ede", "semi_implicit_euler"), ("ede", "rk4"),
