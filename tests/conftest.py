@@ -3,15 +3,20 @@ from __future__ import annotations
 
 import warnings
 
+import atexit
 import os
+import shutil
 import tempfile
 
 import numpy as np
 import pytest
 
 # Hypothesis keeps a cache directory (./.hypothesis by default): send it to a temporary folder.
-os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", tempfile.mkdtemp(prefix="arthrolab-hypothesis-"))
-os.environ.setdefault("MPLCONFIGDIR", tempfile.mkdtemp(prefix="arthrolab-mpl-"))
+# Both folders are removed when the test run ends.
+for _variable, _prefix in (("HYPOTHESIS_STORAGE_DIRECTORY", "arthrolab-hypothesis-"), ("MPLCONFIGDIR", "arthrolab-mpl-")):
+    if _variable not in os.environ:
+        os.environ[_variable] = tempfile.mkdtemp(prefix=_prefix)
+        atexit.register(shutil.rmtree, os.environ[_variable], ignore_errors=True)
 from hypothesis import configuration as _hypothesis_configuration  # noqa: E402
 from hypothesis import settings  # noqa: E402
 

@@ -205,13 +205,14 @@ def _opensim_results() -> dict[str, Any]:
     from lowerlimb.opensim.reactions import joint_reactions
     from lowerlimb.opensim.static_optimization import frame_systems, static_optimization
     from lowerlimb.opensim.trial import Actuator, read_kinematics
-    folder = Path(tempfile.mkdtemp(prefix="arthrolab-contract-"))
-    (folder / "tiny.osim").write_text(_TINY_OSIM)
-    model = read_osim(folder / "tiny.osim")
-    t = np.linspace(0.0, 0.2, 21)
     from lowerlimb.outputs import write_sto
-    write_sto(folder / "q.sto", "Coordinates", t, ["theta"], (0.3 * np.sin(10.0 * t))[:, None])
-    kin = read_kinematics(model, folder / "q.sto")
+    t = np.linspace(0.0, 0.2, 21)
+    with tempfile.TemporaryDirectory(prefix="arthrolab-contract-") as tmp:
+        folder = Path(tmp)
+        (folder / "tiny.osim").write_text(_TINY_OSIM)
+        model = read_osim(folder / "tiny.osim")
+        write_sto(folder / "q.sto", "Coordinates", t, ["theta"], (0.3 * np.sin(10.0 * t))[:, None])
+        kin = read_kinematics(model, folder / "q.sto")
     reserve = (Actuator("reserve", "coordinate", 10.0, -100.0, 100.0, coordinate="theta"),)
     result = static_optimization(frame_systems(model, kin, actuators=reserve, t0=0.05, t1=0.1))
     return {"StaticOptimizationResult": result,
