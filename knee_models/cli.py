@@ -10,7 +10,7 @@ import argparse
 from typing import Any, Mapping
 
 from linkage.compiled_fns.backend import add_backend_option, backend_fields
-from linkage.clitools import add_json_option, check_output_path, emit_json, finish_command, finite_float
+from linkage.clitools import PAGE_SUFFIXES, add_json_option, check_output_path, emit_json, finish_command, finite_float
 
 from . import engin_2d, imp_knee, impact_2d, laxity, patella_2d, pulse_2d
 
@@ -205,7 +205,7 @@ def impact_document(args: argparse.Namespace) -> dict[str, Any]:
 def _check_run_outputs(args: argparse.Namespace) -> None:
     """Refuse an unwritable ``--plot`` or ``--html`` file before a dynamic run starts."""
     check_output_path(args.plot, "--plot")
-    check_output_path(getattr(args, "html", None), "--html")
+    check_output_path(getattr(args, "html", None), "--html", suffixes=PAGE_SUFFIXES)
 
 
 def _add_run_output_options(parser: argparse.ArgumentParser) -> None:

@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 from typing import Any, Mapping
 
-from linkage.clitools import (Progress, add_json_option, add_quiet_option, check_output_path, emit_json,
-                              finish_command, finite_float, finite_int, to_jsonable)
+from linkage.clitools import (ANIMATION_SUFFIXES, PAGE_SUFFIXES, Progress, add_json_option, add_quiet_option,
+                              check_output_path, emit_json, finish_command, finite_float, finite_int, to_jsonable)
 from linkage.compiled_fns.backend import add_backend_option
 
 from . import knee_3d as k3
@@ -54,12 +54,21 @@ def pulse_document(args: argparse.Namespace) -> dict[str, Any]:
     if args.plot:
         from .knee_3d_figures import plot_pulse_3d
         doc["figure"] = plot_pulse_3d(r, args.plot)
+    if args.html or args.gif:
+        from .views import pulse_3d_page
+        page = pulse_3d_page(r, args.html, gif=args.gif)
+        if args.html:
+            doc["html"] = str(page.path)
+        if args.gif:
+            doc["gif"] = str(page.gif_path)
     out: dict[str, Any] = to_jsonable(doc)
     return out
 
 
 def cmd_pulse(args: argparse.Namespace) -> int:
     check_output_path(args.plot, "--plot")
+    check_output_path(args.html, "--html", suffixes=PAGE_SUFFIXES)
+    check_output_path(args.gif, "--gif", suffixes=ANIMATION_SUFFIXES)
     doc = pulse_document(args)
     return finish_command(args, doc, _print_pulse)
 
@@ -201,6 +210,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="joint coordinates the output reports")
     p.add_argument("--start", choices=("rest", "full_extension"), default="rest", help="initial state")
     p.add_argument("--plot", default=None, help="write the figure (PNG) here")
+    p.add_argument("--html", default=None, metavar="FILE",
+                   help="write a page of the knee in motion (surfaces, ligaments by tension, contacts)")
+    p.add_argument("--gif", default=None, metavar="FILE", help="write an animation of it (*.gif, or *.mp4 with ffmpeg)")
     add_backend_option(p)
     add_json_option(p)
     add_quiet_option(p)

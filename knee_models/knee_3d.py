@@ -902,7 +902,8 @@ class Knee3DResponse(StatusMixin):
     contact point (n, 3) in F (the closest point while open); ``open_intervals``: condyle ->
     :class:`ContactInterval` s; ``kinetic_J``, ``potential_J`` (ligaments + gravity),
     ``external_work_J`` (work of the pulse since t = 0, trapezoidal in the recorded samples);
-    peaks; solver diagnostics."""
+    peaks; solver diagnostics; ``simulation``: the run itself (for the page of
+    :func:`knee_models.views.pulse_3d_page`)."""
 
     ligament_set: str
     coordinates: str
@@ -933,6 +934,7 @@ class Knee3DResponse(StatusMixin):
     backend: str = "python"
     build_time_s: float = 0.0
     backend_message: str = ""
+    simulation: lk.SimulationResult | None = field(default=None, repr=False, compare=False)
 
     @property
     def energy_balance_J(self) -> FloatArray:
@@ -1041,7 +1043,7 @@ def response_from_result(knee: Knee3D, res: lk.SimulationResult, *, pulse: Pulse
         {c: float(np.max(v)) if n else math.nan for c, v in contact.items()},
         res.max_closure_residual, int(res.steps), int(res.function_evaluations), int(np.sum(res.newton_iterations)),
         float(res.wall_time_s), status, message, np.array(res.q), res.backend, float(res.build_time_s),
-        res.backend_message)
+        res.backend_message, res if res.model is not None else replace(res, model=model))
 
 
 def pulse_response_3d(config: Knee3DConfig | None = None, pulse: Pulse | None = None, *, method: str = "mde",

@@ -7,6 +7,10 @@ per kind of result.
   contact force and the ligament forces.
 * IMP knee of seed 003: its ten lower pairs and the four ligaments as tension-only springs, at the
   design position and at the flexible equilibrium under the deck's loads.
+* 3D dynamic knee (seed 002 on Engin's two-body model): the femoral condyle surfaces and the tibial
+  plateaus as meshes in their bones, over the contact parameters the run used and a margin, the
+  ligament bundles coloured by tension (slack dashed), both contact points with their normals, and
+  per frame the time, flexion, contact force (or "open") per condyle and the ACL's force.
 
 The bone outlines are schematic (a shaft of constant width joined to the profile ends): they show
 which side is which, they are not anatomical data and no analysis uses them.
@@ -14,19 +18,28 @@ which side is which, they are not anatomical data and no analysis uses them.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 import linkage as lk
-from linkage.views import BodyShape, Drawing, Polyline, ViewResult
+from linkage.views import BodyShape, Drawing, Mesh, Polyline, ViewResult, surface_mesh
 
 from . import engin_2d, pulse_2d
+
+if TYPE_CHECKING:
+    from . import knee_3d
 
 #: Schematic shaft half-width [m] and length [m] of the 2D bone outlines (drawing only).
 SHAFT_HALF_WIDTH_M = 0.014
 FEMUR_SHAFT_TOP_M = 0.30
 TIBIA_SHAFT_BOTTOM_M = -0.27
+#: How far [m] the 3D knee's surface patches reach beyond the contact parameters a run used.
+SURFACE_MARGIN_M = 0.006
+#: Grid points per parameter of each 3D surface patch.
+SURFACE_GRID_POINTS = 15
+CONDYLE_COLOR = "#b8a27a"
+PLATEAU_COLOR = "#5b8fc7"
 
 
 def engin_2d_drawing() -> Drawing:
@@ -149,4 +162,94 @@ def imp_knee_page(path: str | Path, *, analysis: Any = None, gif: str | Path | N
                    labels=["design position (unloaded)", f"equilibrium under F1, F2 ({fl.status})"])
 
 
-__all__ = ["engin_2d_drawing", "pulse_page", "kick_page", "imp_knee_page"]
+def knee_3d_drawing(model: lk.Model, q: Any, *, margin_m: float = SURFACE_MARGIN_M,
+                    points: int = SURFACE_GRID_POINTS) -> Drawing:
+    """The articular surfaces of a 3D knee (:func:`knee_models.knee_3d.build_knee_3d`) as meshes
+    in their bones: each higher pair's femoral condyle (surface 1, on the femur) and tibial plateau
+    (surface 2, on the tibia), sampled from the model's own surfaces over the range of contact
+    parameters that the configurations ``q`` (n, nq) use, ``margin_m`` [m] beyond it (a sphere cap
+    is cut at its rim).
+
+    Raises
+    ------
+    linkage.ModelError
+        ``q`` of the wrong shape, a negative margin, fewer than 2 grid points, or a pair whose
+        surfaces are not two-parameter surfaces.
+    """
+    Q = np.asarray(q, dtype=float)
+    if Q.ndim == 1:
+        Q = Q.reshape(1, -1)
+    if Q.ndim != 2 or Q.shape[1] != model.nq or len(Q) == 0:
+        raise lk.ModelError(f"knee_3d_drawing: expected configurations of shape (n, {model.nq}), got {np.shape(q)}")
+    if not (np.isfinite(margin_m) and margin_m >= 0.0) or points < 2:
+        raise lk.ModelError(f"knee_3d_drawing: margin must be >= 0 m and points >= 2, got {margin_m!r}, {points!r}")
+    meshes: dict[str, list[Mesh]] = {}
+    for rec in model.pair_records:
+        hp = rec.pair
+        if int(hp.surface1.n_params) != 2 or int(hp.surface2.n_params) != 2:
+            raise lk.ModelError(f"knee_3d_drawing: pair {hp.name!r} is not a surface-on-surface contact")
+        for k, (body, surface, frame, what, color) in enumerate(
+                ((hp.body1, hp.surface1, hp.frame1, "condyle", CONDYLE_COLOR),
+                 (hp.body2, hp.surface2, hp.frame2, "plateau", PLATEAU_COLOR))):
+            used = Q[:, rec.iq + 2 * k:rec.iq + 2 * k + 2]
+            x, z = (np.linspace(used[:, a].min() - margin_m, used[:, a].max() + margin_m, points) for a in (0, 1))
+            mesh = surface_mesh(surface, x.tolist(), z.tolist(), rotation=frame.rotation, translation=frame.translation,
+                                name=f"{hp.name} {what}", color=color, opacity=0.6)
+            if mesh is not None:
+                meshes.setdefault(body, []).append(mesh)
+    return Drawing({b: BodyShape(meshes=tuple(m)) for b, m in meshes.items()},
+                   notes=(f"femoral condyles and tibial plateaus: the model's contact surfaces over the contact "
+                          f"points this run used, {1e3 * margin_m:g} mm beyond; bones drawn as lines through "
+                          "their ligament attachments (no bone geometry)",),
+                   replaces_pairs=tuple(rec.name for rec in model.pair_records))
+
+
+def pulse_3d_page(resp: knee_3d.Knee3DResponse, path: str | Path | None, *, gif: str | Path | None = None,
+                  max_frames: int = 400, margin_m: float = SURFACE_MARGIN_M) -> ViewResult:
+    """Page of a 3D-knee pulse response (:func:`knee_models.knee_3d.pulse_response_3d`): the
+    femur (fixed) and tibia with their articular surfaces (:func:`knee_3d_drawing`), every ligament
+    bundle coloured by tension (slack dashed; the hover names each), both contacts with their
+    normals (an open compartment shows its two closest points), the pulse as an arrow; the caption
+    gives the time, the contact force per condyle ("open" while a compartment is open), the flexion
+    and the ACL's force.
+
+    Parameters
+    ----------
+    resp : Knee3DResponse
+        Must carry its simulation (``resp.simulation``), as every response built by
+        :func:`~knee_models.knee_3d.response_from_result` does.
+    path : str or Path or None
+        The page (``*.html``; None: only the animation and the result's page text).
+    gif : str or Path, optional
+        Also an animation (``*.gif`` / ``*.mp4``).
+    max_frames : int
+    margin_m : float
+        Reach of the surface patches beyond the contact points used [m].
+
+    Returns
+    -------
+    linkage.ViewResult
+
+    Raises
+    ------
+    linkage.ModelError
+        A response without its simulation, a page name that is not ``*.html``.
+    """
+    sim = resp.simulation
+    if sim is None or sim.model is None:
+        raise lk.ModelError("pulse_3d_page: the response carries no simulation (build it with "
+                            "knee_models.knee_3d.pulse_response_3d or response_from_result)")
+    p = resp.pulse
+    load = "no pulse" if p is None else (f"{p.shape} {p.kind} pulse {p.amplitude:g} {'N' if p.is_force else 'N m'}, "
+                                         f"{p.duration_s:g} s")
+    title = f"3D knee ({resp.ligament_set}): {load} ({resp.method}/{resp.integrator}, dt {resp.dt_s:g} s)"
+    quantities: dict[str, tuple[Any, str]] = {"flexion": (resp.jcs["flexion_deg"], "deg")}
+    if "ACL" in resp.ligament_force_N:
+        quantities["ACL"] = (resp.ligament_force_N["ACL"], "N")
+    notes = [] if resp.converged else [f"3D knee pulse {resp.status_value}: {resp.message}"]
+    return lk.view(sim.model, sim, path, gif=gif, drawing=knee_3d_drawing(sim.model, sim.q, margin_m=margin_m),
+                   title=title, max_frames=max_frames, quantities=quantities, paths=(), notes=notes,
+                   caption_elements=())
+
+
+__all__ = ["engin_2d_drawing", "pulse_page", "kick_page", "imp_knee_page", "knee_3d_drawing", "pulse_3d_page"]

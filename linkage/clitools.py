@@ -247,13 +247,20 @@ def finite_int(*, minimum: int | None = None, maximum: int | None = None) -> Cal
     return convert
 
 
-def check_output_path(path: str | os.PathLike[str] | None, option: str, *, directory: bool = False) -> Path | None:
+#: File names a page (``--html``) and an animation (``--gif``) may have.
+PAGE_SUFFIXES = (".html", ".htm")
+ANIMATION_SUFFIXES = (".gif", ".mp4")
+
+
+def check_output_path(path: str | os.PathLike[str] | None, option: str, *, directory: bool = False,
+                      suffixes: Collection[str] | None = None) -> Path | None:
     """Refuse, before a run starts, an output that could not be written.
 
     Parameters
     ----------
     path : the file (or, with ``directory=True``, the folder) the run will write; None: nothing
     option : the option that named it (``"--csv"``), for the message
+    suffixes : the endings the file name may have (``PAGE_SUFFIXES``; any case), optional
 
     A file needs an existing, writable parent folder and must not be a folder itself; a folder
     may not exist yet (it is made) but its nearest existing ancestor must be a writable folder.
@@ -276,6 +283,8 @@ def check_output_path(path: str | os.PathLike[str] | None, option: str, *, direc
         return p
     if p.is_dir():
         raise UsageError(f"{option} {path}: is a folder, expected a file name")
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {path}: expected a file name ending in {' or '.join(sorted(suffixes))}")
     parent = p.absolute().parent
     if not parent.is_dir():
         raise UsageError(f"{option} {path}: folder {parent} does not exist")

@@ -73,11 +73,41 @@ def _ink_fraction(browser):
     return float((diff > INK_THRESHOLD).mean()), shown
 
 
-def _drawn_joints(browser, k):
+def _drawn_joints(browser, k, role="joints"):
+    """The names and plotted coordinates of the page's joints (or, ``role="points"``, its named
+    points) at frame k, as the browser drew them."""
     return browser.evaluate(
         f"window.arthrolabView.show({k}).then(() => {{ const v = window.arthrolabView;"
-        " const t = v.plot.data[v.spec.roles.joints];"
-        " return {names: v.spec.joints, x: t.x, y: t.y, z: t.z || null}; })")
+        f" const t = v.plot.data[v.spec.roles.{role}];"
+        f" return {{names: v.spec.{role}, x: t.x, y: t.y, z: t.z || null}}; }})")
+
+
+@pytest.fixture(scope="module")
+def knee_3d(tmp_path_factory):
+    """The 3D knee's page (not a demo page): a varus pulse that opens the medial compartment."""
+    from knee_models import knee_3d as k3
+    from knee_models import views
+    resp = k3.pulse_response_3d(pulse=k3.Pulse("varus", 10.0, 0.02), dt_s=2e-3, t_end_s=0.04, backend="python")
+    return resp, views.pulse_3d_page(resp, tmp_path_factory.mktemp("knee3d") / "knee_3d_pulse.html")
+
+
+def test_knee_3d_page_loads_draws_and_places_joints_and_points_as_the_run(browser, knee_3d):
+    resp, page = knee_3d
+    frames = _load(browser, page.path)
+    assert frames == page.frames
+    ink, _ = _ink_fraction(browser)
+    assert browser.errors == [], browser.errors
+    assert ink > MIN_INK_FRACTION, f"knee_3d: only {ink:.4%} of the plot area is drawn"
+    model = resp.simulation.model
+    worst = 0.0
+    for k in sorted({0, 1, frames // 2, frames - 1}):
+        q = resp.q[page.steps[k]]
+        for role, truth in (("joints", joint_world(model, q)), ("points", lk.point_positions(model, q))):
+            got = _drawn_joints(browser, k, role)
+            for i, name in enumerate(got["names"]):
+                drawn = np.array([got["x"][i], got["y"][i], got["z"][i]])
+                worst = max(worst, float(np.max(np.abs(drawn - truth[name]))))
+    assert worst < 1e-9, f"knee_3d: drawn joints / points differ from the run by {worst:.3e} m"
 
 
 @pytest.mark.parametrize("name", ["four_bar", "imp_knee", "knee_pulse"])

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..compiled import Model
 from ..exceptions import ModelError
 from .drawing import (ArrowOverlay, BodyShape, Drawing, LineOverlay, Mesh, Polyline, SupportsDrawing, grid_mesh,
-                      outline_polylines)
+                      outline_polylines, surface_mesh)
 from .scene import CLOSED_TOL, Scene, build_scene
 
 #: The four-bar sweep page must stay under this size (issue 17) and so must every page we write
@@ -116,7 +116,8 @@ def view(model: Model, states: Any, path: str | Path | None = None, *, gif: str 
          quantities: Mapping[str, tuple[ArrayLike, str]] | None = None, title: str | None = None,
          max_frames: int = 400, fps: float = 20.0, up: tuple[float, float, float] | None = None,
          dims: int | None = None, paths: Sequence[str] | None = None, labels: Sequence[str] | None = None,
-         frame_status: Sequence[str] | None = None, notes: Sequence[str] = ()) -> ViewResult:
+         frame_status: Sequence[str] | None = None, notes: Sequence[str] = (),
+         caption_elements: Sequence[str] | None = None) -> ViewResult:
     """Draw ``model`` at ``states`` as an HTML page (and optionally an animated GIF / MP4).
 
     Parameters
@@ -155,6 +156,9 @@ def view(model: Model, states: Any, path: str | Path | None = None, *, gif: str 
         "converged").
     notes : sequence of str
         Extra notes shown above the plot.
+    caption_elements : sequence of str, optional
+        The springs / ligaments / dampers the caption names (default: all; a model with many
+        bundles names a few and reports the rest as ``quantities``; every one keeps its hover).
 
     Returns
     -------
@@ -181,7 +185,7 @@ def view(model: Model, states: Any, path: str | Path | None = None, *, gif: str 
     t0 = time.perf_counter()
     scene = build_scene(model, states, drawing=drawing, overlays=overlays, quantities=quantities, title=title,
                         max_frames=max_frames, dims=dims, paths=paths, labels=labels,
-                        frame_status=frame_status)
+                        frame_status=frame_status, caption_elements=caption_elements)
     if notes:
         scene = dataclasses.replace(scene, notes=scene.notes + tuple(notes))
     t1 = time.perf_counter()
@@ -208,5 +212,5 @@ def view(model: Model, states: Any, path: str | Path | None = None, *, gif: str 
 
 
 __all__ = ["view", "ViewResult", "Scene", "build_scene", "Drawing", "BodyShape", "Polyline", "Mesh",
-           "LineOverlay", "ArrowOverlay", "SupportsDrawing", "outline_polylines", "grid_mesh", "CLOSED_TOL",
+           "LineOverlay", "ArrowOverlay", "SupportsDrawing", "outline_polylines", "grid_mesh", "surface_mesh", "CLOSED_TOL",
            "PAGE_BUDGET_BYTES"]

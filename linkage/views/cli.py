@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ..clitools import (DEFAULT_MAX_STEPS, check_max_steps, check_output_path, emit_json, finite_float, finite_int,
-                        parse_finite)
+from ..clitools import (ANIMATION_SUFFIXES, DEFAULT_MAX_STEPS, PAGE_SUFFIXES, check_max_steps, check_output_path,
+                        emit_json, finite_float, finite_int, parse_finite)
 from ..exceptions import ModelError
 
 
@@ -40,8 +40,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     from ..compiled import compile_linkage
     from . import view
 
-    check_output_path(args.html, "--html")
-    check_output_path(args.gif, "--gif")
+    check_output_path(args.html, "--html", suffixes=PAGE_SUFFIXES)
+    check_output_path(args.gif, "--gif", suffixes=ANIMATION_SUFFIXES)
     deck = _read(args)
     model = compile_linkage(deck.linkage)
     fixed = _parse_set(deck, args.set)

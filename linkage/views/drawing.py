@@ -15,7 +15,7 @@ from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..exceptions import ModelError
+from ..exceptions import ModelError, SurfaceDomainError
 
 FloatArray = NDArray[np.float64]
 
@@ -148,10 +148,13 @@ class ArrowOverlay:
 
 @dataclass(frozen=True)
 class Drawing:
-    """Per-body drawing data (body name -> :class:`BodyShape`) and the notes a page shows."""
+    """Per-body drawing data (body name -> :class:`BodyShape`) and the notes a page shows.
+    ``replaces_pairs`` names higher pairs whose surfaces the bodies' own meshes or polylines draw:
+    the view leaves out its generic sampling of them (their contact points and normals stay)."""
 
     bodies: Mapping[str, BodyShape] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    replaces_pairs: tuple[str, ...] = ()
 
 
 @runtime_checkable
@@ -216,5 +219,37 @@ def grid_mesh(x: Sequence[float], z: Sequence[float], height: FloatArray, *, nam
     return Mesh(V, F, name=name, color=color, opacity=opacity)
 
 
+def surface_mesh(surface: Any, x: Sequence[float], z: Sequence[float], *, rotation: ArrayLike | None = None,
+                 translation: ArrayLike | None = None, name: str = "", color: str | None = None,
+                 opacity: float = 0.5) -> Mesh | None:
+    """Mesh of a two-parameter surface of :mod:`linkage.surfaces` sampled at its parameters
+    (x[i], z[j]) [m], its points ``surface.evaluate((x, z)).r`` placed in body coordinates by
+    ``rotation`` (3, 3) and ``translation`` (3,) [m] (the surface's frame in the body; default
+    identity). Grid points off the surface's domain are left out with the cells that use them;
+    None when no cell is left."""
+    xs, zs = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
+    R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+    p = np.zeros(3) if translation is None else np.asarray(translation, dtype=float)
+    V = np.full((len(xs), len(zs), 3), np.nan)
+    for i, xi in enumerate(xs):
+        for k, zk in enumerate(zs):
+            try:
+                V[i, k] = surface.evaluate(np.array([xi, zk])).r
+            except SurfaceDomainError:
+                pass
+    ok = np.all(np.isfinite(V), axis=2).ravel()
+    idx = np.arange(len(xs) * len(zs)).reshape(len(xs), len(zs))
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    cells = ok[a] & ok[b] & ok[c] & ok[d]
+    if not cells.any():
+        return None
+    a, b, c, d = a[cells], b[cells], c[cells], d[cells]
+    used = np.unique(np.concatenate([a, b, c, d]))
+    renumber = np.full(len(ok), -1, dtype=np.int64)
+    renumber[used] = np.arange(len(used))
+    F = renumber[np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])]
+    return Mesh(V.reshape(-1, 3)[used] @ R.T + p, F, name=name, color=color, opacity=opacity)
+
+
 __all__ = ["Polyline", "Mesh", "BodyShape", "LineOverlay", "ArrowOverlay", "Drawing", "SupportsDrawing",
-           "outline_polylines", "grid_mesh"]
+           "outline_polylines", "grid_mesh", "surface_mesh"]

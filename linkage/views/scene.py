@@ -17,7 +17,7 @@ from ..exceptions import ModelError, SurfaceDomainError
 from ..loads import evaluate_loads
 from ..model import JointType
 from .drawing import (ArrowOverlay, BodyShape, Drawing, LineOverlay, Mesh, Polyline, SupportsDrawing,
-                      grid_mesh, outline_polylines)
+                      outline_polylines, surface_mesh)
 
 FloatArray = NDArray[np.float64]
 
@@ -117,6 +117,9 @@ class Scene:
         The contact point on body 2 (differs from the first where the pair is open).
     contact_force : ndarray, shape (n, n_pairs) [N] or None
         Compressive normal force when the analysis reports it.
+    pair_open : ndarray of bool, shape (n, n_pairs)
+        A unilateral pair the simulation had released (open) at that frame: its closure is not
+        checked and the caption says "open".
     joint_values : mapping of joint name to ndarray, shape (n, dof) [rad | m]
     quantities : mapping of name to (unit, ndarray (n,))
         Extra per-frame numbers shown in the caption.
@@ -124,6 +127,8 @@ class Scene:
     notes : tuple of str
         Page-level notes (a sweep that stopped, a simulation's failure, model notes).
     length_scale : float [m]
+    caption_elements : tuple of str or None
+        The two-point elements the caption names (None: all; each one's hover names it anyway).
     """
 
     title: str
@@ -153,6 +158,8 @@ class Scene:
     length_scale: float
     body_index: Mapping[str, int] = field(default_factory=dict)
     labels: tuple[str, ...] | None = None
+    pair_open: NDArray[np.bool_] | None = None
+    caption_elements: tuple[str, ...] | None = None
 
     @property
     def n_frames(self) -> int:
@@ -177,10 +184,14 @@ class Scene:
         if st != "converged":
             parts.append(f"[{st.upper()}]")
         for k, e in enumerate(self.elements):
+            if self.caption_elements is not None and e.name not in self.caption_elements:
+                continue
             T = self.tension[frame, k]
             parts.append(f"{e.name} " + ("n/a" if not np.isfinite(T) else ("slack" if self.slack[frame, k] else f"{T:.4g} N")))
         for k, p in enumerate(self.pairs):
-            if self.contact_force is not None:
+            if self.pair_open is not None and self.pair_open[frame, k]:
+                parts.append(f"{p.name} open")
+            elif self.contact_force is not None:
                 F = self.contact_force[frame, k]
                 parts.append(f"{p.name} " + ("n/a" if not np.isfinite(F) else f"{F:.4g} N"))
         for name, (unit, vals) in self.quantities.items():
@@ -209,6 +220,27 @@ class _Frames:
     status: tuple[str, ...]
     contact_force: Mapping[str, FloatArray] | None
     notes: tuple[str, ...]
+    released: tuple[frozenset[str], ...] | None = None
+
+
+def _released_at(t: FloatArray, events: Sequence[Any], forces: Mapping[str, FloatArray]
+                 ) -> tuple[frozenset[str], ...]:
+    """The unilateral pairs a simulation had released (open) at each output time ``t`` [s]: its
+    last contact event at or before the sample released the pair and the sample records no
+    contact force on it (a release at a sample's own time comes after that sample)."""
+    ordered = sorted(events, key=lambda e: e.t)
+    out: list[frozenset[str]] = []
+    open_now: set[str] = set()
+    i = 0
+    for n, ti in enumerate(t):
+        while i < len(ordered) and ordered[i].t <= ti:
+            if ordered[i].kind == "release":
+                open_now.add(ordered[i].pair)
+            else:
+                open_now.discard(ordered[i].pair)
+            i += 1
+        out.append(frozenset(p for p in open_now if p in forces and forces[p][n] == 0.0))
+    return tuple(out)
 
 
 def _frames_of(model: Model, states: Any) -> _Frames:
@@ -233,8 +265,9 @@ def _frames_of(model: Model, states: Any) -> _Frames:
         q = np.asarray(states.q, dtype=float)
         notes = () if states.converged else (f"simulation {states.status.value}: {states.message}",)
         forces = {k: np.asarray(v, dtype=float) for k, v in states.contact_forces.items()}
-        return _Frames(q, np.asarray(states.v, dtype=float), np.asarray(states.t, dtype=float), "t", "s",
-                       np.asarray(states.t, dtype=float), ("converged",) * len(q), forces, notes)
+        t = np.asarray(states.t, dtype=float)
+        return _Frames(q, np.asarray(states.v, dtype=float), t, "t", "s", t, ("converged",) * len(q), forces, notes,
+                       _released_at(t, states.events, forces))
     if isinstance(states, ClosureResult):
         q = np.asarray(states.q, dtype=float).reshape(1, -1)
         notes = () if states.converged else (f"closure {states.status.value}: {states.message}",)
@@ -321,21 +354,8 @@ def _surface_geometry(surface: Any, frame: Any, params: FloatArray, pad: float, 
         domain = ((-half, half), (-half, half))
     xs = _sample_range(params[:, 0], None if domain is None else domain[0], 0.5 * pad)[::2]
     zs = _sample_range(params[:, 1], None if domain is None else domain[1], 0.5 * pad)[::2]
-    H = np.full((len(xs), len(zs)), np.nan)
-    for i, x in enumerate(xs):
-        for k, z in enumerate(zs):
-            try:
-                H[i, k] = surface.evaluate(np.array([x, z])).r[1]
-            except SurfaceDomainError:
-                pass
-    if np.isnan(H).any():
-        ok_i = ~np.isnan(H).any(axis=1)
-        ok_k = ~np.isnan(H).any(axis=0)
-        xs, zs, H = xs[ok_i], zs[ok_k], H[np.ix_(ok_i, ok_k)]
-        if len(xs) < 2 or len(zs) < 2 or np.isnan(H).any():
-            return (), ()
-    mesh = grid_mesh(xs.tolist(), zs.tolist(), H, name=name, opacity=0.45)
-    return (), (Mesh(mesh.vertices @ R.T + p, mesh.faces, name=name, opacity=0.45),)
+    mesh = surface_mesh(surface, xs.tolist(), zs.tolist(), rotation=R, translation=p, name=name, opacity=0.45)
+    return (), (() if mesh is None else (mesh,))
 
 
 def _applied_load(e: Any, X: Mapping[str, tuple[FloatArray, FloatArray]], points: Mapping[str, Any],
@@ -367,7 +387,7 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
                 quantities: Mapping[str, tuple[ArrayLike, str]] | None = None,
                 title: str | None = None, max_frames: int = 400, dims: int | None = None,
                 paths: Sequence[str] | None = None, labels: Sequence[str] | None = None,
-                frame_status: Sequence[str] | None = None) -> Scene:
+                frame_status: Sequence[str] | None = None, caption_elements: Sequence[str] | None = None) -> Scene:
     """The :class:`Scene` of ``model`` at ``states``.
 
     Parameters
@@ -393,6 +413,8 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
     frame_status : sequence of str, optional
         One status per state from the caller's own analysis (e.g. a muscle distribution that was
         infeasible at that frame); "converged" keeps the closure check.
+    caption_elements : sequence of str, optional
+        The two-point elements the caption names (default: all).
 
     Returns
     -------
@@ -417,6 +439,10 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
     unknown = sorted(set(drawn.bodies) - {b.name for b in model.linkage.bodies})
     if unknown:
         raise ModelError(f"view: drawing names unknown bodies {unknown}; known: {[b.name for b in model.linkage.bodies]}")
+    unknown = sorted(set(drawn.replaces_pairs) - {r.name for r in model.pair_records})
+    if unknown:
+        raise ModelError(f"view: drawing replaces unknown higher pairs {unknown}; known: "
+                         f"{[r.name for r in model.pair_records]}")
     for ov in overlays:
         n_ov = len(ov.points) if isinstance(ov, LineOverlay) else len(ov.origin)
         if n_ov != n_all:
@@ -450,6 +476,10 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
                                      np.asarray(points[e.point_a].position, dtype=float),
                                      points[e.point_b].body, np.asarray(points[e.point_b].position, dtype=float))
                      for e in two_point)
+    if caption_elements is not None:
+        missing = sorted(set(caption_elements) - {e.name for e in elements})
+        if missing:
+            raise ModelError(f"view: caption_elements names unknown springs / ligaments / dampers {missing}")
 
     used = {getattr(e, a) for e in link.elements for a in ("point", "point_a", "point_b") if hasattr(e, a)}
     used |= {p for e in link.elements for p in (getattr(e, "along", None) or ())}
@@ -475,6 +505,7 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
     cp1 = np.full((n, n_pairs, 3), np.nan)
     cp2 = np.full((n, n_pairs, 3), np.nan)
     cn = np.full((n, n_pairs, 3), np.nan)
+    pair_open = np.zeros((n, n_pairs), dtype=bool)
     params: list[list[FloatArray]] = [[] for _ in range(2 * n_pairs)]
     applied = [e for e in link.elements if type(e).__name__ in ("PointForce", "TimeForce")]
     load_origin = np.zeros((n, len(applied), 3))
@@ -487,9 +518,16 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
         for name, (R, p) in X.items():
             poses[f, body_index[name], :9] = R.ravel()
             poses[f, body_index[name], 9:] = p
+        released = frozenset() if fr.released is None else fr.released[s]
         if model.n_constraints:
             r, _ = scaled(model, residual=constraint_residual(model, q))
-            residual[f] = float(np.max(np.abs(r))) if r is not None and r.size else 0.0
+            assert r is not None
+            keep = np.ones(r.size, dtype=bool)
+            for k, rec in enumerate(model.pair_records):
+                if rec.name in released:          # an open contact has no closure to check
+                    pair_open[f, k] = True
+                    keep[rec.row_offset:rec.row_offset + rec.pair.n_rows] = False
+            residual[f] = float(np.max(np.abs(r[keep]))) if keep.any() else 0.0
         st = fr.status[s]
         status.append("not closed" if st == "converged" and residual[f] > CLOSED_TOL else st)
         for name, x in joint_values(model, q).items():
@@ -537,8 +575,13 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
         hp = rec.pair
         P1 = np.array(params[2 * k]) if params[2 * k] else np.zeros((0, int(hp.surface1.n_params)))
         P2 = np.array(params[2 * k + 1]) if params[2 * k + 1] else np.zeros((0, int(hp.surface2.n_params)))
-        l1, m1 = _surface_geometry(hp.surface1, hp.frame1, P1, 0.3 * L, f"{hp.name} ({hp.body1})")
-        l2, m2 = _surface_geometry(hp.surface2, hp.frame2, P2, 0.3 * L, f"{hp.name} ({hp.body2})")
+        l1: tuple[Polyline, ...] = ()
+        l2: tuple[Polyline, ...] = ()
+        m1: tuple[Mesh, ...] = ()
+        m2: tuple[Mesh, ...] = ()
+        if hp.name not in drawn.replaces_pairs:
+            l1, m1 = _surface_geometry(hp.surface1, hp.frame1, P1, 0.3 * L, f"{hp.name} ({hp.body1})")
+            l2, m2 = _surface_geometry(hp.surface2, hp.frame2, P2, 0.3 * L, f"{hp.name} ({hp.body2})")
         pairs.append(PairGeometry(hp.name, hp.body1, hp.body2, l1, l2, m1, m2))
 
     thinned: list[LineOverlay | ArrowOverlay] = []
@@ -562,7 +605,9 @@ def build_scene(model: Model, states: Any, *, drawing: Drawing | SupportsDrawing
     if dims not in (2, 3):
         raise ModelError(f"view: dims must be 2 or 3, got {dims!r}")
     return dataclasses.replace(scene, dims=dims,
-                               labels=None if labels is None else tuple(str(labels[s]) for s in steps))
+                               labels=None if labels is None else tuple(str(labels[s]) for s in steps),
+                               pair_open=pair_open,
+                               caption_elements=None if caption_elements is None else tuple(caption_elements))
 
 
 def all_world_points(scene: Scene) -> FloatArray:
