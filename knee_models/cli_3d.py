@@ -86,6 +86,9 @@ def _print_pulse(doc: Mapping[str, Any], args: argparse.Namespace) -> None:
             print(f"  {c} compartment open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
     print(f"  backend {doc['backend']} (build {doc['build_time_s']:.2f} s), wall {doc['wall_time_s']:.2f} s, "
           f"energy balance {doc['energy_balance_J']:.3g} J")
+    for key, what in (("html", "page"), ("gif", "animation")):
+        if key in doc:
+            print(f"  {what}: {doc[key]}")
 
 
 def laxity_document(args: argparse.Namespace) -> dict[str, Any]:
