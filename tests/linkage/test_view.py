@@ -230,6 +230,10 @@ def test_bad_input_is_refused_with_a_clear_error(four_bar_sweep, tmp_path):
         lk.view(model, res, tmp_path / "x.html", quantities={"f": ([1.0, 2.0, 3.0], "N")})
     with pytest.raises(lk.ModelError, match="unknown points"):
         lk.view(model, res, tmp_path / "x.html", paths=["nowhere"])
+    with pytest.raises(lk.ModelError, match="unknown higher pairs"):
+        lk.view(model, res, tmp_path / "x.html", drawing=Drawing(replaces_pairs=("contact",)))
+    with pytest.raises(lk.ModelError, match="caption_elements names unknown"):
+        lk.view(model, res, tmp_path / "x.html", caption_elements=["spring"])
     with pytest.raises(lk.ModelError, match="expected a .gif or .mp4"):
         lk.view(model, res.q[:3], tmp_path / "x.html", gif=tmp_path / "x.avi")
     if shutil.which("ffmpeg") is None:
