@@ -13,7 +13,7 @@ import scipy.linalg.lapack
 from numpy.typing import NDArray
 
 from ..compiled import Data, Model, workspace
-from ..compiled_fns.backend import resolve_backend
+from ..compiled_fns.backend import resolve_backend_in
 from ..constraints import joint_values, joint_variable_rows, residual_and_jacobian
 from ..compiled_fns.support import unsupported_reason
 from ..exceptions import SurfaceDomainError, UnsupportedModelError
@@ -269,6 +269,9 @@ def _basis(model: Model, J: FloatArray, D: FloatArray, col_s: FloatArray | None 
     return Ns * col_s[:, None]
 
 
+_DEFAULT_OPTIONS = EquilibriumOptions()
+
+
 def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str, Any] | None = None,
                 options: EquilibriumOptions | None = None, *, data: Data | None = None,
                 elements: Sequence[Any] | None = None, backend: str = "auto") -> EquilibriumResult:
@@ -292,7 +295,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     the closures of the trial steps are compiled too.
     """
     from ..compiled_fns.runtime import BuildCosts
-    opts = options or EquilibriumOptions()
+    opts = options or _DEFAULT_OPTIONS
     data = workspace(model, data)
     names, targets = normalise_inputs(model, inputs)
     held = dict(inputs or {})
@@ -303,7 +306,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             elements_key(elements)
         except UnsupportedModelError as exc:
             extra = str(exc)
-    be = resolve_backend(model, backend, unsupported_option=None if extra is None else f"elements: {extra}")
+    be = resolve_backend_in(data, backend, unsupported_option=None if extra is None else f"elements: {extra}")
     costs = BuildCosts()
     t_start = time.perf_counter()
     closure_backend = "python" if be.execution is None else ("compiled-c" if be.execution == "c" else "compiled")

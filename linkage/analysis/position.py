@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..compiled import Data, Model, workspace
-from ..compiled_fns.backend import Backend, resolve_backend
+from ..compiled_fns.backend import resolve_backend, resolve_backend_in
 from ..constraints import joint_values, loop_of_row, scaled
 from ..exceptions import ClosureError, ConvergenceError, ModelError, SurfaceDomainError
 from ..results import SolverStatus, StatusMixin, freeze_arrays
@@ -236,19 +236,6 @@ def _worst_loop(model: Model, data: Data, residual: FloatArray) -> str | None:
     return hit[1][int(np.abs(residual * hit[0]).argmax())]
 
 
-def _closure_backend(model: Model, requested: str, data: Data) -> Backend:
-    """:func:`resolve_backend` for the closure, kept in the Data once it resolves to compiled
-    functions (the model does not change; the look-up of a C compiler is then not repeated on
-    every closure of a loop of closures)."""
-    key = ("closure backend", requested)
-    hit = data.buffers.get(key)
-    if hit is None:
-        hit = resolve_backend(model, requested, kinematics_only=True)
-        if hit.compiled:
-            data.buffers[key] = hit
-    return hit
-
-
 def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str, Any] | None = None,
                 options: ClosureOptions | None = None, *, data: Data | None = None,
                 backend: str = "auto") -> ClosureResult:
@@ -282,7 +269,7 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     data = workspace(model, data)
     q = model.check_configuration(model.design_q if q0 is None else q0, "q0")
     names, targets = normalise_inputs(model, inputs)
-    be = _closure_backend(model, backend, data)
+    be = resolve_backend_in(data, backend, kinematics_only=True)
     costs = BuildCosts()
     t0 = time.perf_counter()
     if be.execution is not None:

@@ -21,7 +21,7 @@ import warnings
 from dataclasses import dataclass
 from typing import Any
 
-from ..compiled import Model
+from ..compiled import Data, Model
 from ..exceptions import SolverNotFoundError, UnsupportedModelError
 from .support import unsupported_reason
 
@@ -53,12 +53,13 @@ _C = Backend("compiled-c", "c")
 
 
 def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = False,
-                    unsupported_option: str | None = None) -> Backend:
+                    unsupported_option: str | None = None, stacklevel: int = 3) -> Backend:
     """The backend that runs an analysis of ``model`` asked for ``requested``.
 
     ``kinematics_only``: the analysis uses only the model's joints and surfaces (closure,
     sweeps), so unsupported force elements do not matter; ``unsupported_option``: an option of
-    the analysis that the compiled path does not implement (named in the message).
+    the analysis that the compiled path does not implement (named in the message);
+    ``stacklevel``: of the :class:`BackendWarning` (3: the caller of the analysis).
 
     Raises
     ------
@@ -80,16 +81,31 @@ def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = Fal
         if requested != "auto":
             raise UnsupportedModelError(f"backend {requested!r}: {reason}")
         message = f"compiled backend unavailable for {model.name!r}: {reason}; the python backend ran"
-        warnings.warn(message, BackendWarning, stacklevel=3)
+        warnings.warn(message, BackendWarning, stacklevel=stacklevel)
         return Backend("python", None, message)
     if requested == "compiled-c":
         from .codegen import find_compiler
         if find_compiler() is None:
             message = "no C compiler found: the compiled functions ran on the SX virtual machine"
-            warnings.warn(message, BackendWarning, stacklevel=3)
+            warnings.warn(message, BackendWarning, stacklevel=stacklevel)
             return Backend("compiled-vm", "vm", message)
         return _C
     return _VM
+
+
+def resolve_backend_in(data: Data, requested: str, *, kinematics_only: bool = False,
+                       unsupported_option: str | None = None) -> Backend:
+    """:func:`resolve_backend` for ``data.model``, kept in the workspace once it resolves to
+    compiled functions (the model does not change, and the look-up of a C compiler is then not
+    repeated by every analysis of a loop of analyses)."""
+    key = ("backend", requested, kinematics_only, unsupported_option)
+    hit: Backend | None = data.buffers.get(key)
+    if hit is None:
+        hit = resolve_backend(data.model, requested, kinematics_only=kinematics_only,
+                              unsupported_option=unsupported_option, stacklevel=4)
+        if hit.compiled:
+            data.buffers[key] = hit
+    return hit
 
 
 def add_backend_option(parser: "argparse.ArgumentParser") -> None:
@@ -108,4 +124,4 @@ def backend_fields(result: Any) -> dict[str, Any]:
             "backend_message": getattr(result, "backend_message", "")}
 
 
-__all__ = ["BACKENDS", "Backend", "BackendWarning", "resolve_backend", "add_backend_option", "backend_fields"]
+__all__ = ["BACKENDS", "Backend", "BackendWarning", "resolve_backend", "resolve_backend_in", "add_backend_option", "backend_fields"]
