@@ -176,7 +176,7 @@ def _compiled_closure(data: Data, names: list[str], targets: FloatArray, executi
     hit = data.buffers.get(key)
     if hit is None:
         hit = data.buffers[key] = _CompiledClosure(data, names, targets, execution, costs)
-    else:
+    elif targets.size:
         hit.fn.args[1][:] = targets
         hit.solver.args[1][:] = targets
     return hit
