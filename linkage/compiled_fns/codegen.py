@@ -25,8 +25,13 @@ from pathlib import Path
 import casadi as ca
 
 #: Optimisation flags of the generated C (-O1: most of -O2's speed on this straight-line code
-#: for a fraction of its compile time on large functions).
+#: for a fraction of its compile time on large functions) ...
 C_FLAGS = ("-O1", "-fPIC", "-shared")
+#: ... and of sources up to SMALL_SOURCE characters, where -O2 costs little compile time (the
+#: 14-link knee's closure solve, 185k characters: 1.0 -> 1.6 s to compile, 17 -> 14.5 us a call;
+#: a 318k-character mde step of the three-body knee: 4.0 -> 7.5 s, so large sources keep -O1).
+C_FLAGS_SMALL = ("-O2", "-fPIC", "-shared")
+SMALL_SOURCE = 200_000
 _LOCK = threading.Lock()
 
 
@@ -82,7 +87,8 @@ def compile_function(fn: ca.Function) -> tuple[ca.Function, float, bool]:
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(fn)
     source = gen.dump()
-    key = hashlib.sha256("\n".join([source, ca.CasadiMeta.version(), compiler, " ".join(C_FLAGS)]).encode()).hexdigest()[:24]
+    flags = C_FLAGS_SMALL if len(source) <= SMALL_SOURCE else C_FLAGS
+    key = hashlib.sha256("\n".join([source, ca.CasadiMeta.version(), compiler, " ".join(flags)]).encode()).hexdigest()[:24]
     folder = cache_dir()
     lib = folder / f"{name}_{key}{'.dll' if os.name == 'nt' else '.so'}"
     cached = lib.exists()
@@ -94,7 +100,7 @@ def compile_function(fn: ca.Function) -> tuple[ca.Function, float, bool]:
                     c_file = Path(tmp) / f"{name}.c"
                     c_file.write_text(source)
                     out = Path(tmp) / lib.name
-                    proc = subprocess.run([compiler, *C_FLAGS, str(c_file), "-o", str(out), "-lm"],
+                    proc = subprocess.run([compiler, *flags, str(c_file), "-o", str(out), "-lm"],
                                           capture_output=True, text=True)
                     if proc.returncode != 0:
                         raise CodegenError(f"C compilation of {name} failed:\n{proc.stderr[-2000:]}")
@@ -103,4 +109,4 @@ def compile_function(fn: ca.Function) -> tuple[ca.Function, float, bool]:
     return loaded, time.perf_counter() - t0, cached
 
 
-__all__ = ["C_FLAGS", "CodegenError", "cache_dir", "find_compiler", "compile_function"]
+__all__ = ["C_FLAGS", "C_FLAGS_SMALL", "SMALL_SOURCE", "CodegenError", "cache_dir", "find_compiler", "compile_function"]
