@@ -18,19 +18,7 @@ from linkage import mechanisms as M
 
 
 def flexible_knee() -> lk.Model:
-    knee = M.knee_topology_linkage()
-    b = lk.LinkageBuilder.from_linkage(knee)
-    for lig in ("ACL", "PCL", "MCL", "LCL"):
-        jS, jU = knee.joint(lig + "_S"), knee.joint(lig + "_U")
-        pf = knee.body(jS.body1).design_pose.act(jS.frame1.translation)
-        pt = knee.body(jU.body1).design_pose.act(jU.frame1.translation)
-        b.remove_body(lig)
-        b.add_point(lig + "_f", "femur", pf)
-        b.add_point(lig + "_t", "tibia", pt)
-        b.add_element(lk.PointSpring(lig, lig + "_f", lig + "_t", 2.0e4, 0.97 * float(np.linalg.norm(pf - pt))))
-    b.add_point("T0", "tibia", (0.0, 0.0, -0.1))
-    b.add_element(lk.PointForce("load", "T0", 30.0, direction=(1.0, 0.2, 0.0)))
-    return b.build().compile()
+    return M.flexible_knee_linkage().compile()
 
 
 def main() -> None:

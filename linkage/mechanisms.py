@@ -7,6 +7,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from .forces import PointForce, PointSpring
 from .model import Linkage, LinkageBuilder
 from .spatial import Pose, rot_x, rot_z
 
@@ -318,7 +319,7 @@ def folded_four_bar(name: str = "folded_four_bar") -> Linkage:
 __all__ = ["four_bar", "four_bar_positions", "freudenstein_output", "slider_crank", "slider_position",
            "parallelogram_with_fifth_link", "rssr", "rsur", "spherical_four_bar", "dh_transform",
            "dh_loop", "bennett", "sarrus", "bricard_orthogonal", "general_6r", "folded_four_bar",
-           "knee_topology_linkage"]
+           "knee_topology_linkage", "flexible_knee_linkage"]
 
 
 def knee_topology_linkage(slack_ligament_spheric: bool = False, name: str = "knee_topology") -> Linkage:
@@ -364,4 +365,28 @@ def knee_topology_linkage(slack_ligament_spheric: bool = False, name: str = "kne
             bld.add_joint(f"{lig}_U", "spheric", "tibia", lig, origin=pt_)
         else:
             bld.add_joint(f"{lig}_U", "universal", "tibia", lig, origin=pt_, axes=(a1, a2))
+    return bld.build()
+
+
+def flexible_knee_linkage(stiffness_N_m: float = 2.0e4, slack_ratio: float = 0.97, load_N: float = 30.0,
+                          name: str = "flexible_knee") -> Linkage:
+    """The seed 003 flexible-ligament knee shape: :func:`knee_topology_linkage` with its four
+    ligament links replaced by linear springs (``stiffness_N_m`` [N/m], slack length
+    ``slack_ratio`` times the design length) and a point load of ``load_N`` [N] on the tibia,
+    0.1 m below the femoral origin, along (1, 0.2, 0). Counting the springs as links (seed 003
+    eq 2) this is the 14-link, 5-loop linkage; as built: 10 bodies, 1 loop, 4 free coordinates
+    (the spring-restrained equilibrium benchmark and the backend tests)."""
+    knee = knee_topology_linkage(name=name)
+    bld = LinkageBuilder.from_linkage(knee)
+    for lig in ("ACL", "PCL", "MCL", "LCL"):
+        jS, jU = knee.joint(lig + "_S"), knee.joint(lig + "_U")
+        pf = knee.body(jS.body1).design_pose.act(jS.frame1.translation)
+        pt = knee.body(jU.body1).design_pose.act(jU.frame1.translation)
+        bld.remove_body(lig)
+        bld.add_point(lig + "_f", "femur", pf)
+        bld.add_point(lig + "_t", "tibia", pt)
+        bld.add_element(PointSpring(lig, lig + "_f", lig + "_t", stiffness_N_m,
+                                    slack_ratio * float(np.linalg.norm(pf - pt))))
+    bld.add_point("T0", "tibia", (0.0, 0.0, -0.1))
+    bld.add_element(PointForce("load", "T0", load_N, direction=(1.0, 0.2, 0.0)))
     return bld.build()

@@ -120,19 +120,8 @@ def test_closure_and_sweeps_agree_on_both_backends():
 
 
 def _flexible_knee() -> lk.Model:
-    """The seed 003 flexible-ligament knee shape (benchmarks/equilibrium.py): 4 free coordinates."""
-    knee = M.knee_topology_linkage()
-    b = lk.LinkageBuilder.from_linkage(knee)
-    for lig in ("ACL", "PCL", "MCL", "LCL"):
-        jS, jU = knee.joint(lig + "_S"), knee.joint(lig + "_U")
-        pf = knee.body(jS.body1).design_pose.act(jS.frame1.translation)
-        pt = knee.body(jU.body1).design_pose.act(jU.frame1.translation)
-        b.remove_body(lig)
-        b.add_point(lig + "_f", "femur", pf)
-        b.add_point(lig + "_t", "tibia", pt)
-        b.add_element(lk.PointSpring(lig, lig + "_f", lig + "_t", 2.0e4, 0.97 * float(np.linalg.norm(pf - pt))))
-    b.add_point("T0", "tibia", (0.0, 0.0, -0.1))
-    b.add_element(lk.PointForce("load", "T0", 30.0, direction=(1.0, 0.2, 0.0)))
+    """The seed 003 flexible-ligament knee shape (4 free coordinates), with a joint damper."""
+    b = lk.LinkageBuilder.from_linkage(M.flexible_knee_linkage())
     b.add_element(lk.JointDamper("damp", "med_R1", (0.5,)))
     return b.build().compile()
 
