@@ -73,14 +73,21 @@ def cmd_pulse(args: argparse.Namespace) -> int:
     return finish_command(args, doc, _print_pulse)
 
 
+def _num(v: Any, spec: str) -> str:
+    """``v`` formatted by ``spec``; 'n/a' for null (a quantity of a run that did not converge)."""
+    return "n/a" if v is None else format(v, spec)
+
+
 def _print_pulse(doc: Mapping[str, Any], args: argparse.Namespace) -> None:
     print(f"3D knee pulse ({doc['setup']}, {doc['reading']}, {doc['shape']} {doc['kind'] if 'kind' in doc else args.kind} "
           f"{doc['amplitude']} {doc['amplitude_unit']}, {doc['duration_s']} s, {doc['method']}/{doc['integrator']}, "
           f"dt {doc['dt_s']} s): {doc['status']}")
+    if doc["status"] != "converged":
+        print(f"  {doc['message']} (peaks n/a: the run did not reach its end)")
     for c, v in doc["peak_contact_force_N"].items():
-        print(f"  peak {c} contact force: {v:.1f} N")
+        print(f"  peak {c} contact force: {_num(v, '.1f')} N")
     for k, v in doc["peak_ligament_force_N"].items():
-        print(f"  peak {k}: {v:.1f} N")
+        print(f"  peak {k}: {_num(v, '.1f')} N")
     for c, opens in doc["open_intervals"].items():
         for o in opens:
             print(f"  {c} compartment open from {o['t_open_s']:.4f} s to {o['t_close_s']}")
@@ -157,9 +164,10 @@ def cmd_methods(args: argparse.Namespace) -> int:
 def _print_methods(doc: Mapping[str, Any], _args: argparse.Namespace) -> None:
     print(f"3D knee, Table 3.1 ({doc['ligament_set']}, dt {doc['dt_s']} s, to {doc['t_end_s']} s): {doc['status']}")
     for r in doc["rows"]:
-        print(f"  {r['method']:8s} {r['integrator']:20s} medial {r['peak_medial_N']:9.2f} N ({r['medial_dev_pct']:+.2f} %)"
-              f"  lateral {r['peak_lateral_N']:9.2f} N ({r['lateral_dev_pct']:+.2f} %)  ACL {r['peak_acl_N']:8.2f} N"
-              f" ({r['acl_dev_pct']:+.2f} %)  {r['wall_time_s']:.2f} s")
+        print(f"  {r['method']:8s} {r['integrator']:20s} medial {_num(r['peak_medial_N'], '9.2f')} N "
+              f"({_num(r['medial_dev_pct'], '+.2f')} %)  lateral {_num(r['peak_lateral_N'], '9.2f')} N "
+              f"({_num(r['lateral_dev_pct'], '+.2f')} %)  ACL {_num(r['peak_acl_N'], '8.2f')} N "
+              f"({_num(r['acl_dev_pct'], '+.2f')} %)  {r['wall_time_s']:.2f} s  {r['status']}")
 
 
 def sensitivity_document(args: argparse.Namespace) -> dict[str, Any]:

@@ -902,7 +902,8 @@ class Knee3DResponse(StatusMixin):
     contact point (n, 3) in F (the closest point while open); ``open_intervals``: condyle ->
     :class:`ContactInterval` s; ``kinetic_J``, ``potential_J`` (ligaments + gravity),
     ``external_work_J`` (work of the pulse since t = 0, trapezoidal in the recorded samples);
-    peaks; solver diagnostics; ``simulation``: the run itself (for the page of
+    peaks (NaN when the run did not converge to its end: the peak of part of a run is not its
+    peak); solver diagnostics; ``simulation``: the run itself (for the page of
     :func:`knee_models.views.pulse_3d_page`)."""
 
     ligament_set: str
@@ -1035,12 +1036,14 @@ def response_from_result(knee: Knee3D, res: lk.SimulationResult, *, pulse: Pulse
         status = lk.SolverStatus.MAX_ITER
         message = f"run stopped at t = {res.t[-1] if n else 0.0:.6g} s before t_end = {t_end_s:.6g} s"
     contact = {c: np.array(res.contact_forces[c], dtype=float) for c in CONDYLES}
+    # the peak of a run that did not reach its end is not the run's peak: NaN (null in JSON)
+    complete = n > 0 and status is lk.SolverStatus.CONVERGED
     return Knee3DResponse(
         knee.config.ligament_set, knee.config.coordinates, pulse, res.method, res.integrator, float(dt_s),
         np.array(res.t), {k: jcs[:, i].copy() for i, k in enumerate(JCS_SERIES)}, lig, contact, cp,
         _open_intervals(res.events), tuple(res.events), np.array(res.kinetic_J), np.array(res.potential_J), work,
-        {g: float(np.max(v)) if n else math.nan for g, v in lig.items()},
-        {c: float(np.max(v)) if n else math.nan for c, v in contact.items()},
+        {g: float(np.max(v)) if complete else math.nan for g, v in lig.items()},
+        {c: float(np.max(v)) if complete else math.nan for c, v in contact.items()},
         res.max_closure_residual, int(res.steps), int(res.function_evaluations), int(np.sum(res.newton_iterations)),
         float(res.wall_time_s), status, message, np.array(res.q), res.backend, float(res.build_time_s),
         res.backend_message, res if res.model is not None else replace(res, model=model))
@@ -1194,7 +1197,7 @@ def method_comparison_3d(config: Knee3DConfig | None = None, pulse: Pulse | None
 
     def hyper(r: Knee3DResponse) -> float:
         f = r.jcs["flexion_deg"]
-        return float(f[0] - np.min(f)) if f.size else math.nan
+        return float(f[0] - np.min(f)) if (f.size and r.converged) else math.nan
     rows = []
     for (m, i), r in resp.items():
         acl = r.peak_ligament_force_N.get("ACL", math.nan)

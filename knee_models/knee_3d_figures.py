@@ -47,26 +47,57 @@ def plot_pulse_3d(resp: k3.Knee3DResponse, path: str | os.PathLike[str]) -> str:
         a.legend(fontsize=8)
     for a in ax[2]:
         a.set(xlabel="t [s]")
-    p = resp.pulse
-    title = f"3D knee, {resp.ligament_set}: {resp.method}/{resp.integrator}, dt {resp.dt_s:g} s"
-    if p is not None:
-        title += f"; {p.shape} {p.kind} pulse {p.amplitude:g} {'N' if p.is_force else 'N m'}, {p.duration_s:g} s"
-    fig.suptitle(title)
+    if not resp.converged and t.size:
+        for a in ax.ravel():      # the run ended here: what follows was not computed
+            a.axvline(float(t[-1]), color="k", ls="--", lw=1.0)
+    fig.suptitle(pulse_title(resp))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return str(path)
 
 
+def pulse_title(resp: k3.Knee3DResponse) -> str:
+    """Title of a pulse-response figure: set-up, method, step, pulse, and the run's status with
+    its message when it did not converge."""
+    title = f"3D knee, {resp.ligament_set}: {resp.method}/{resp.integrator}, dt {resp.dt_s:g} s"
+    p = resp.pulse
+    if p is not None:
+        title += f"; {p.shape} {p.kind} pulse {p.amplitude:g} {'N' if p.is_force else 'N m'}, {p.duration_s:g} s"
+    if not resp.converged:
+        title += f"\n{resp.status_value.upper()}: {resp.message}"
+    return title
+
+
+def drawer_label(curve: Any) -> str:
+    """Legend entry of a drawer curve; a curve with failed points says how many (they are left
+    out of the line and marked x on the force axis)."""
+    failed = int(np.count_nonzero(~np.isfinite(curve.displacement)))
+    label = f"model {curve.flexion_deg:g} deg"
+    return label if failed == 0 else f"{label} ({failed} of {curve.loads.size} points failed: x)"
+
+
 def plot_drawer_3d(curves: Sequence[object], path: str | os.PathLike[str], title: str = "") -> str:
     """Drawer force-displacement curves (:class:`knee_models.knee_3d_laxity.LaxityCurve3D` s of the
-    'drawer' test) with the published anterior laxities of normal knees as markers."""
+    'drawer' test) with the published anterior laxities of normal knees as markers.
+
+    Raises
+    ------
+    linkage.ModelError
+        An item of ``curves`` that is not a drawer curve."""
+    import linkage as lk
     from .knee_3d_laxity import PUBLISHED, LaxityCurve3D
+    for c in curves:
+        if not isinstance(c, LaxityCurve3D) or c.test != "drawer":
+            raise lk.ModelError(f"plot_drawer_3d takes drawer LaxityCurve3D curves, got {c!r:.80}")
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     for c in curves:
         assert isinstance(c, LaxityCurve3D)
-        ax.plot(c.displacement, c.loads, marker="o", ms=3, label=f"model {c.flexion_deg:g} deg")
+        line = ax.plot(c.displacement, c.loads, marker="o", ms=3, label=drawer_label(c))[0]
+        bad = ~np.isfinite(c.displacement)
+        if bad.any():
+            ax.plot(np.zeros(int(bad.sum())), c.loads[bad], marker="x", ls="none", color=line.get_color())
     for p in PUBLISHED:
         if p.test == "drawer" and p.quantity == "anterior":
             load = 89.0 if p.load is None else p.load
@@ -103,4 +134,4 @@ def write_figures(out_dir: str | os.PathLike[str], *, ligament_set: str = "schut
     return paths
 
 
-__all__ = ["plot_pulse_3d", "plot_drawer_3d", "write_figures"]
+__all__ = ["plot_pulse_3d", "plot_drawer_3d", "pulse_title", "drawer_label", "write_figures"]

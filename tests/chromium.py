@@ -8,6 +8,7 @@ JavaScript and takes PNG screenshots. Chromium comes from the system package man
 from __future__ import annotations
 
 import base64
+import contextlib
 import fcntl
 import json
 import os
@@ -184,10 +185,8 @@ class Chromium:
                     self._proc.wait(timeout=10)
         finally:
             for fd in (self._to_browser, self._from_browser):
-                try:
+                with contextlib.suppress(OSError):        # already closed by the browser's exit
                     os.close(fd)
-                except OSError:
-                    pass
             shutil.rmtree(self._profile, ignore_errors=True)
 
     def __enter__(self) -> "Chromium":

@@ -75,10 +75,10 @@ def _step(JFs: FloatArray, Fs: FloatArray) -> FloatArray:
     if JFs.shape[0] == JFs.shape[1]:
         try:
             dx = np.asarray(np.linalg.solve(JFs, -Fs), dtype=float)
-            if np.all(np.isfinite(dx)):
-                return dx
-        except np.linalg.LinAlgError:
-            pass
+        except np.linalg.LinAlgError:      # exactly singular: the least-squares step below
+            dx = np.full(JFs.shape[1], np.nan)
+        if np.all(np.isfinite(dx)):
+            return dx
     return np.asarray(np.linalg.lstsq(JFs, -Fs, rcond=None)[0], dtype=float)
 
 

@@ -9,6 +9,7 @@ to :func:`linkage.view` directly (``drawing=``, ``overlays=``) or implements
 """
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
 
@@ -230,13 +231,11 @@ def surface_mesh(surface: Any, x: Sequence[float], z: Sequence[float], *, rotati
     xs, zs = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
     R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
     p = np.zeros(3) if translation is None else np.asarray(translation, dtype=float)
-    V = np.full((len(xs), len(zs), 3), np.nan)
+    V = np.full((len(xs), len(zs), 3), np.nan)      # NaN marks a grid point off the domain
     for i, xi in enumerate(xs):
         for k, zk in enumerate(zs):
-            try:
+            with contextlib.suppress(SurfaceDomainError):
                 V[i, k] = surface.evaluate(np.array([xi, zk])).r
-            except SurfaceDomainError:
-                pass
     ok = np.all(np.isfinite(V), axis=2).ravel()
     idx = np.arange(len(xs) * len(zs)).reshape(len(xs), len(zs))
     a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
