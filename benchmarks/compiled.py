@@ -40,7 +40,7 @@ BACKENDS = ("python", "compiled", "compiled-c")
 
 
 def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str, scale: float,
-        target: float | None) -> None:
+        target: float | None, min_ratio: float | None = None) -> None:
     py = times.get("python", np.nan)
     cells = []
     for be in BACKENDS:
@@ -48,8 +48,12 @@ def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str
         cells.append(f"{t * scale:10.2f}" if t is not None else f"{'-':>10s}")
     ratios = [f"{py / times[be]:7.1f}x" if be in times and be != "python" else "       -" for be in BACKENDS[1:]]
     tgt = "" if target is None else (f"  target {target * scale:g} {unit}: "
-                                     + ("met" if min(times.get("compiled", np.inf), times.get("compiled-c", np.inf)) <= target
-                                        else "MISSED"))
+                                     + ", ".join(f"{name} {'met' if times.get(be, np.inf) <= target else 'MISSED'}"
+                                                 for be, name in (("compiled", "vm"), ("compiled-c", "c"))))
+    if min_ratio is not None and "python" in times:
+        tgt += f"; >= {min_ratio:g}x: " + ", ".join(
+            f"{name} {'met' if py / times.get(be, np.inf) >= min_ratio else 'MISSED'}"
+            for be, name in (("compiled", "vm"), ("compiled-c", "c")))
     print(f"{label:34s} {' '.join(cells)} {unit:3s} | {' '.join(ratios)} | build vm {builds.get('compiled', 0.0):6.2f} s, "
           f"c {builds.get('compiled-c', 0.0):6.2f} s{tgt}")
 
@@ -79,7 +83,7 @@ def knee_pulse(quick: bool) -> None:
                 res = lk.simulate(knee.model, knee.q0, None, 0.15, 1e-4, opts, backend=be)
             times[be] = res.wall_time_s
             events[be] = f"{len(res.events)} events, {res.status.value}"
-        row(f"{method} {integrator}", times, builds, "s", 1.0, 0.1)
+        row(f"{method} {integrator}", times, builds, "s", 1.0, 0.1, min_ratio=20.0)
         print(f"{'':34s} ({'; '.join(f'{k}: {v}' for k, v in events.items())})")
 
 

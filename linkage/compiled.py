@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import math
 import pickle
 from collections import deque
 from dataclasses import dataclass, field
@@ -184,7 +185,9 @@ class Model:
         arr = np.asarray(q, dtype=float)
         if arr.shape != (self.nq,):
             raise ModelError(f"{what} must have shape ({self.nq},) for model {self.name!r}, got {arr.shape}")
-        if not np.isfinite(arr).all():
+        # a finite dot product means finite entries (a sum can overflow only past 1e154 per
+        # entry; then the full check decides): one reduction instead of an isfinite pass
+        if not (math.isfinite(arr.dot(arr)) or np.isfinite(arr).all()):
             raise ModelError(f"{what} has non-finite entries")
         return arr
 

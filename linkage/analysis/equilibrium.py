@@ -17,7 +17,8 @@ from ..compiled_fns.backend import resolve_backend_in
 from ..constraints import joint_values, joint_variable_rows, residual_and_jacobian
 from ..compiled_fns.support import unsupported_reason
 from ..exceptions import SurfaceDomainError, UnsupportedModelError
-from ..loads import ElementState, evaluate_loads, loads_are_conservative
+from ..forces import BodyTorque, Ligament, PointDamper, PointForce, PointSpring
+from ..loads import ElementState, build_loads_plan, evaluate_loads, loads_are_conservative
 from ..results import SolverStatus, StatusMixin, freeze_arrays
 from ._common import column_scale, normalise_inputs
 from .position import ClosureOptions, close_loops
@@ -197,11 +198,14 @@ class _State:
     """What an equilibrium iteration needs at q: generalised force Q (nv,), potential V [J],
     Phi_q, the held inputs' rows D, and (compiled backend) the Lagrangian Hessian H."""
 
-    __slots__ = ("q", "Q", "V", "J", "D", "H", "loads")
+    __slots__ = ("q", "Q", "V", "J", "D", "H", "loads", "two_point")
 
     def __init__(self, q: FloatArray, Q: FloatArray, V: float, J: FloatArray, D: FloatArray,
-                 H: FloatArray | None, loads: Any = None) -> None:
+                 H: FloatArray | None, loads: Any = None,
+                 two_point: tuple[FloatArray, FloatArray] | None = None) -> None:
         self.q, self.Q, self.V, self.J, self.D, self.H, self.loads = q, Q, V, J, D, H, loads
+        #: (tension [N], length [m]) of every two-point element (compiled evaluations)
+        self.two_point = two_point
 
 
 class _PythonTerms:
@@ -231,7 +235,41 @@ class _CompiledTerms:
         out = self.fn(q)
         if not out[5][0] <= 1e-8:
             return self.python(q)
-        return _State(q, out[0].copy(), float(out[1][0]), out[2].copy(), out[3].copy(), out[4].copy())
+        return _State(q, out[0].copy(), float(out[1][0]), out[2].copy(), out[3].copy(), out[4].copy(),
+                      two_point=(out[6].copy(), out[7].copy()))
+
+
+#: elements whose state at rest is known from the two-point tensions and lengths alone
+_STATE_FROM_TWO_POINT = (PointSpring, Ligament, PointDamper, PointForce, BodyTorque)
+
+
+def _final_loads(model: Model, state: _State, elements: Sequence[Any] | None, data: Data
+                 ) -> tuple[float, tuple[ElementState, ...]]:
+    """Potential [J] and element states at the solution ``state``: those of its own evaluation
+    (the Python terms' loads; the compiled terms' potential and two-point tensions and lengths
+    when every element is a two-point element or a constant load), else a new evaluation."""
+    if state.loads is not None:
+        return state.loads.potential, tuple(state.loads.elements)
+    elems = model.linkage.elements if elements is None else elements
+    if state.two_point is None or not all(isinstance(e, _STATE_FROM_TWO_POINT) for e in elems):
+        final = evaluate_loads(model, state.q, elements=elements, wrenches=False, data=data)
+        return final.potential, tuple(final.elements)
+    tensions, lengths = state.two_point[0].tolist(), state.two_point[1].tolist()
+    two_point = (model.plans.loads if elements is None else build_loads_plan(model, elems))[4]
+    by_position: dict[int, ElementState] = {}
+    for i, (k_e, e, kind, law) in enumerate(two_point.elements):
+        T, L = tensions[i], lengths[i]
+        E = 0.0 if law is None else float(law.energy(L))          # a damper at rest: no force, no energy
+        by_position[k_e] = ElementState(e.name, kind, T, L, kind == "ligament" and T == 0.0, E)
+    states = []
+    for k_e, e in enumerate(elems):
+        if k_e in by_position:
+            states.append(by_position[k_e])
+        elif isinstance(e, PointForce):
+            states.append(ElementState(e.name, "force", float(e.magnitude_N)))
+        else:
+            states.append(ElementState(e.name, "torque", float(e.magnitude_Nm)))
+    return state.V, tuple(states)
 
 
 def _closer(model: Model, names: list[str], targets: FloatArray, opts: ClosureOptions, data: Data,
@@ -402,10 +440,10 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             break
     eigs: FloatArray = _eigh(K, vectors=False)[0] if K.size else np.zeros(0)
     residual = float(np.abs(g).max()) if g.size else 0.0
-    final = evaluate_loads(model, q, elements=elements, wrenches=False, data=data)
+    potential, element_states = _final_loads(model, state, elements, data)
     wall = time.perf_counter() - t_start - costs.total_s
     return EquilibriumResult(q, status, it, residual, K, N, eigs, _verdict(eigs, opts.stability_tol),
-                             final.potential, tuple(final.elements), msg, model, be.name, costs.total_s, wall,
+                             potential, element_states, msg, model, be.name, costs.total_s, wall,
                              be.message)
 
 

@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..compiled import Data, Model, workspace
 from ..compiled_fns.backend import resolve_backend, resolve_backend_in
+from ..compiled_fns.runtime import BuildCosts
 from ..constraints import joint_values, loop_of_row, scaled
 from ..exceptions import ClosureError, ConvergenceError, ModelError, SurfaceDomainError
 from ..results import SolverStatus, StatusMixin, freeze_arrays
@@ -61,7 +62,10 @@ class ClosureResult(StatusMixin):
     backend_message: str = ""
 
     def __post_init__(self) -> None:
-        freeze_arrays(self, "q", "residual", "inputs")
+        self.q.setflags(write=False)              # (the fields freeze_arrays would walk, directly:
+        self.residual.setflags(write=False)       # a closure in a loop pays this every call)
+        for x in self.inputs.values():
+            x.setflags(write=False)
 
     @property
     def joints(self) -> dict[str, FloatArray]:
@@ -156,8 +160,9 @@ class _CompiledClosure:
         fn.args[2][0] = tol
         fn.run()
         out = fn.out
-        if out[2][0] <= tol and out[4][0] > 0.5 and out[5][0] >= 0.0:
-            return out[0].copy(), out[1].copy(), float(out[2][0]), int(out[3][0])
+        norm, iterations, descended, margin = out[2].item(), out[3].item(), out[4].item(), out[5].item()
+        if norm <= tol and descended > 0.5 and margin >= 0.0:
+            return out[0].copy(), out[1].copy(), norm, int(iterations)
         return None
 
     def __call__(self, q: FloatArray) -> tuple[FloatArray, float, FloatArray, float]:
@@ -264,7 +269,6 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     ModelError
         Unknown input joint, wrong number of values, bad q0.
     """
-    from ..compiled_fns.runtime import BuildCosts
     opts = options or _DEFAULT_OPTIONS
     data = workspace(model, data)
     q = model.check_configuration(model.design_q if q0 is None else q0, "q0")

@@ -303,6 +303,23 @@ class _Dynamics:
         """Signed normal gap [m] of every higher pair at q."""
         return contact_gaps(self.model, q, self.data)
 
+    def no_event(self, q: FloatArray, lam: FloatArray, unilateral: Sequence[str]) -> bool:
+        """True when every closed unilateral contact pushes (normal force >= 0) and every open
+        one is apart (gap >= 0) at (q, lam): no contact event in the step that ended there (NaN
+        counts as an event, so that the event check looks at it)."""
+        released = self.released
+        forces = self.contact_forces(q, lam)
+        if not all(forces[n] >= 0.0 for n in unilateral if n not in released):
+            return False
+        if not any(n in released for n in unilateral):
+            return True
+        gaps = self.gaps(q)
+        return all(gaps[n] >= 0.0 for n in unilateral if n in released)
+
+    def record_into(self, recorder: "_Recorder", t: float, q: FloatArray, v: FloatArray, lam: FloatArray) -> None:
+        """Add the state (t, q, v, lam) and its record to the recorder."""
+        recorder.add(t, q, v, self.state_record(t, q, v, lam))
+
     def state_record(self, t: float, q: FloatArray, v: FloatArray, lam: FloatArray) -> StateRecord:
         """The record of a state, from the last evaluation when it was made at that state."""
         m = self.model
@@ -357,6 +374,12 @@ class _CompiledDynamics(_Dynamics):
         self._mode_key: tuple[str, ...] = ()
         #: bound step functions of this run, by mode (and partition); False: that partition steps in Python
         self._steps: dict[object, BoundFunction | bool] = {}
+        #: (mode key, dependent-coordinate array, step function) of the last step (most steps)
+        self._last_step: tuple[tuple[str, ...], Any, BoundFunction | None] | None = None
+        self._evaluations_per_step = 4 if opts.integrator == "rk4" else 1
+        self._margin_row = self.layout.margin
+        #: record-vector rows of the event check, by (released pairs, unilateral pairs)
+        self._event_rows: dict[tuple[frozenset[str], tuple[str, ...]], tuple[int, ...]] = {}
         #: Newmark plans by mode: (selected closure rows, iteration, finish, number of closure rows)
         self._newmark_plans: dict[tuple[str, ...], tuple[NDArray[np.int64], BoundFunction, BoundFunction, int]] = {}
         self.fallback_steps = 0
@@ -440,7 +463,13 @@ class _CompiledDynamics(_Dynamics):
             return self._newmark(q, v, a, lam, t, h)
         if opts.integrator == "adaptive":
             return super().advance(part, q, v, a, lam, t, h)
-        fn = self._step_function(part, (q, v, t))
+        last = self._last_step
+        D = part.D if part is not None else None             # (a new array when re-partitioned)
+        if last is not None and last[0] is self._mode_key and last[1] is D:
+            fn = last[2]
+        else:
+            fn = self._step_function(part, (q, v, t))
+            self._last_step = (self._mode_key, D, fn)
         if fn is None:
             self.fallback_steps += 1
             return super().advance(part, q, v, a, lam, t, h)
@@ -460,11 +489,12 @@ class _CompiledDynamics(_Dynamics):
         if not ok:
             self.fallback_steps += 1
             return super().advance(part, q, v, a, lam, t, h)
-        self.evaluations += 4 if opts.integrator == "rk4" else 1
+        self.evaluations += self._evaluations_per_step
         q1, v1, a1, lam1, rec = out[0].copy(), out[1].copy(), out[2].copy(), out[3].copy(), out[4].copy()
-        if rec[self.layout.margin] < 0.0:
+        if rec[self._margin_row] < 0.0:
             self._check_domain(rec, q1)
-        self._memo = [[q1, lam1, rec, kappa, None, None]] + self._memo[:3]
+        memo = self._memo
+        self._memo = [[q1, lam1, rec, kappa, None, None], *memo[:3]]
         return q1, v1, a1, lam1, 0
 
     def _newmark(self, q: FloatArray, v: FloatArray, a: FloatArray, lam: FloatArray, t: float, h: float
@@ -540,6 +570,27 @@ class _CompiledDynamics(_Dynamics):
             hit[5] = dict(zip(self._pair_names, hit[2][self.layout.gaps].tolist()))
         return hit[5]  # type: ignore[no-any-return]
 
+    def record_into(self, recorder: "_Recorder", t: float, q: FloatArray, v: FloatArray, lam: FloatArray) -> None:
+        recorder.add_raw(t, q, v, self._record_of(q, v, lam, t))
+
+    def no_event(self, q: FloatArray, lam: FloatArray, unilateral: Sequence[str]) -> bool:
+        hit = self._recall(q, lam)
+        if hit is None:
+            return super().no_event(q, lam, unilateral)
+        key = (self._released, tuple(unilateral))
+        idx = self._event_rows.get(key)
+        if idx is None:
+            L = self.layout
+            pair = {n: k for k, n in enumerate(self._pair_names)}
+            closed = [L.normals.start + pair[n] for n in unilateral if n not in self._released]
+            apart = [L.gaps.start + pair[n] for n in unilateral if n in self._released]
+            idx = self._event_rows[key] = tuple(closed + apart)
+        rec = hit[2]
+        for i in idx:                          # (a handful of pairs: cheaper than a numpy reduction)
+            if not rec[i] >= 0.0:
+                return False
+        return True
+
     def state_record(self, t: float, q: FloatArray, v: FloatArray, lam: FloatArray) -> StateRecord:
         rec = self._record_of(q, v, lam, t)
         L = self.layout
@@ -548,22 +599,31 @@ class _CompiledDynamics(_Dynamics):
 
 
 class _Recorder:
-    """The time history, in preallocated arrays (grown when contact events add steps)."""
+    """The time history, in preallocated arrays (grown when contact events add steps). The
+    Python dynamics add :data:`StateRecord` tuples; the compiled dynamics add their record
+    vectors whole (``layout``: :class:`linkage.compiled_fns.functions.RecordLayout`), split into
+    columns once, by :meth:`columns`."""
 
-    def __init__(self, model: Model, capacity: int) -> None:
+    def __init__(self, model: Model, capacity: int, layout: Any = None) -> None:
         self.n = 0
         n_p, n_tp = len(model.pair_records), len(_two_point_names(model))
         cap = max(capacity, 2)
+        self.layout = layout
         self.t = np.empty(cap)
         self.q = np.empty((cap, model.nq))
         self.v = np.empty((cap, model.nv))
-        self.scalars = np.empty((cap, 3))                 # kinetic, potential, max |Phi|
-        self.normals = np.empty((cap, n_p))
-        self.tensions = np.empty((cap, n_tp))
-        self.lengths = np.empty((cap, n_tp))
+        if layout is None:
+            self._names: tuple[str, ...] = ("t", "q", "v", "scalars", "normals", "tensions", "lengths")
+            self.scalars = np.empty((cap, 3))                 # kinetic, potential, max |Phi|
+            self.normals = np.empty((cap, n_p))
+            self.tensions = np.empty((cap, n_tp))
+            self.lengths = np.empty((cap, n_tp))
+        else:
+            self._names = ("t", "q", "v", "raw")
+            self.raw = np.empty((cap, layout.size))
 
     def _grow(self) -> None:
-        for name in ("t", "q", "v", "scalars", "normals", "tensions", "lengths"):
+        for name in self._names:
             arr = getattr(self, name)
             new = np.empty((2 * arr.shape[0],) + arr.shape[1:])
             new[:self.n] = arr[:self.n]
@@ -581,6 +641,27 @@ class _Recorder:
         self.tensions[k] = record[4]
         self.lengths[k] = record[5]
         self.n = k + 1
+
+    def add_raw(self, t: float, q: FloatArray, v: FloatArray, record: FloatArray) -> None:
+        """Add a state with its compiled record vector (see the class docstring)."""
+        if self.n == self.t.shape[0]:
+            self._grow()
+        k = self.n
+        self.t[k] = t
+        self.q[k] = q
+        self.v[k] = v
+        self.raw[k] = record
+        self.n = k + 1
+
+    def columns(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(scalars (n, 3): kinetic, potential, max |Phi|; normals (n, n_pairs); tensions and
+        lengths (n, n_two_point)) of the recorded states."""
+        n = self.n
+        if self.layout is None:
+            return self.scalars[:n], self.normals[:n], self.tensions[:n], self.lengths[:n]
+        L, raw = self.layout, self.raw[:n]
+        return (raw[:, [L.kinetic, L.potential, L.max_phi]], raw[:, L.normals], raw[:, L.tensions],
+                raw[:, L.lengths])
 
 
 def solve_constrained(M: FloatArray, F: FloatArray, J: FloatArray, rhs: FloatArray
@@ -917,12 +998,13 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
         part.choose(constraints_with_modes(model, q, None, frozenset(), data)[1], initial=True)
     first_loads = evaluate_loads(model, q, v, wrenches=False, data=data)
     conservative = first_loads.conservative and not first_loads.dissipative
-    rec = _Recorder(model, n_steps // max(1, opts.output_every) + 2)
+    rec = _Recorder(model, n_steps // max(1, opts.output_every) + 2,
+                    dyn.layout if isinstance(dyn, _CompiledDynamics) else None)
     its: list[int] = []
     events: list[ContactEvent] = []
 
     def record(tt: float, qq: FloatArray, vv: FloatArray, ll: FloatArray) -> None:
-        rec.add(tt, qq, vv, dyn.state_record(tt, qq, vv, ll))
+        dyn.record_into(rec, tt, qq, vv, ll)
 
     status, msg = SolverStatus.CONVERGED, "completed"
     t = 0.0
@@ -963,17 +1045,18 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     except SurfaceDomainError as exc:
         status, msg = SolverStatus.STOPPED, f"stopped at t = {t:.6g} s: a contact left its surface: {exc}"
     n_out = rec.n
-    T_arr, V_arr = rec.scalars[:n_out, 0].copy(), rec.scalars[:n_out, 1].copy()
+    scalars, normals, tensions, lengths = rec.columns()
+    T_arr, V_arr = scalars[:, 0].copy(), scalars[:, 1].copy()
     n_done = len(its) if its else n_out - 1
     tp_names = _two_point_names(model)
     return SimulationResult(
         rec.t[:n_out].copy(), rec.q[:n_out].copy(), rec.v[:n_out].copy(), T_arr, V_arr,
-        (T_arr + V_arr) if conservative else None, rec.scalars[:n_out, 2].copy(),
-        {p: rec.normals[:n_out, k].copy() for k, p in enumerate(pair_names)}, np.array(its, dtype=np.int64),
+        (T_arr + V_arr) if conservative else None, scalars[:, 2].copy(),
+        {p: normals[:, k].copy() for k, p in enumerate(pair_names)}, np.array(its, dtype=np.int64),
         tuple(events), opts.method, "newmark" if opts.method == "newmark" else opts.integrator, n_done,
         dyn.evaluations, _time.perf_counter() - t_wall - costs.total_s, status, msg, model,
-        {e: rec.tensions[:n_out, k].copy() for k, e in enumerate(tp_names)},
-        {e: rec.lengths[:n_out, k].copy() for k, e in enumerate(tp_names)}, dyn.backend, costs.total_s,
+        {e: tensions[:, k].copy() for k, e in enumerate(tp_names)},
+        {e: lengths[:, k].copy() for k, e in enumerate(tp_names)}, dyn.backend, costs.total_s,
         be.message)
 
 
@@ -987,15 +1070,10 @@ def _handle_events(dyn: _Dynamics, part: _Partition | None, state: tuple[FloatAr
         return q, v, a, lam, t + h
     model = dyn.model
     q0, v0, a0, lam0 = state
-    f1 = dyn.contact_forces(q, lam)
-    released = dyn.released
     # the usual step: every closed contact pushes and no open one touches (both tolerances are >= 0)
-    if all(f1[n] >= 0.0 for n in opts.unilateral if n not in released):
-        if not any(n in released for n in opts.unilateral):
-            return q, v, a, lam, t + h
-        g1_now = dyn.gaps(q)
-        if all(g1_now[n] >= 0.0 for n in opts.unilateral if n in released):
-            return q, v, a, lam, t + h
+    if dyn.no_event(q, lam, opts.unilateral):
+        return q, v, a, lam, t + h
+    f1 = dyn.contact_forces(q, lam)
     f0 = dyn.contact_forces(q0, lam0)
     if any(n in dyn.released for n in opts.unilateral):
         g0, g1 = dyn.gaps(q0), dyn.gaps(q)

@@ -236,7 +236,11 @@ def lu_solve(A: SX, b: SX, A0: Any) -> tuple[SX, SX]:
         pivots.append(rows[r][c])
         xs[c] = acc / rows[r][c]
     x = ca.vertcat(*xs)
-    a_max = _max_abs(ca.vec(A))
+    # max |A_ij| without the non-finite guard of _max_abs: a NaN or inf in A reaches x and the
+    # residual below, whose guarded norm refuses the solve
+    a_max: SX = SX(0.0)
+    for entry in A.nonzeros():
+        a_max = ca.fmax(a_max, ca.fabs(entry))
     smallest: SX = ca.fabs(pivots[0])
     for pv in pivots[1:]:
         smallest = ca.fmin(smallest, ca.fabs(pv))
@@ -701,8 +705,10 @@ def newmark_finish(mode: Mode) -> tuple[Hashable, Builder]:
 def equilibrium_terms(names: Sequence[str], elements: Sequence[Any] | None = None) -> tuple[Hashable, Builder]:
     """(q) -> Q (nv,) [N | N m] (elements and gravity, at rest, t = 0), V [J], Phi_q (all engaged
     rows), D (rows of the held inputs ``names``), H = -dG/dq (nv, nv) with G = Q + Phi_q^T lambda +
-    D^T tau at the least-squares multipliers (independent rows), and the multipliers' solve
-    residual: what one Newton iteration of the spring-restrained equilibrium needs."""
+    D^T tau at the least-squares multipliers (independent rows), the multipliers' solve
+    residual, and the tension T [N] and length L [m] of every two-point element (in the order of
+    the elements): what one Newton iteration of the spring-restrained equilibrium needs, and
+    the element states of its result."""
     key_names = tuple(names)
 
     def build(cm: CompiledModel) -> ca.Function:
@@ -730,9 +736,10 @@ def equilibrium_terms(names: Sequence[str], elements: Sequence[Any] | None = Non
         e = SX.sym("e", tr.nv)
         G_e = G_of_q(tr.integrate(tr.q, e), mult[:len(sel)], mult[len(sel):])
         H = -ca.substitute(ca.jacobian(G_e, e), e, SX.zeros(tr.nv))
+        T_tp, L_tp = loads["T"], loads["L"]
         return ca.Function("equilibrium_terms", [tr.q],
-                           [ca.densify(t) for t in (Q, loads["V"], J, D, H, res)],
-                           ["q"], ["Q", "V", "J_mat", "D_mat", "H_mat", "solve_res"])
+                           [ca.densify(t) for t in (Q, loads["V"], J, D, H, res, T_tp, L_tp)],
+                           ["q"], ["Q", "V", "J_mat", "D_mat", "H_mat", "solve_res", "T", "L"])
     return ("equilibrium_terms", key_names, elements_key(elements)), build
 
 

@@ -249,3 +249,54 @@ def test_the_static_conservative_flag_is_that_of_evaluate_loads():
                   planar.build().compile()):
         ref = lk.evaluate_loads(model, model.design_q).conservative
         assert loads_are_conservative(model) is ref, model.name
+
+
+def _element_states_match(result: lk.EquilibriumResult, model: lk.Model, elements=None) -> None:
+    """The result's potential and element states are those of evaluate_loads at its q."""
+    from linkage.loads import evaluate_loads
+    ref = evaluate_loads(model, result.q, elements=elements, wrenches=False)
+    assert abs(result.potential - ref.potential) <= 1e-10 * max(1.0, abs(ref.potential))
+    assert [(e.name, e.kind, e.slack) for e in result.elements] == [(e.name, e.kind, e.slack) for e in ref.elements]
+    for got, want in zip(result.elements, ref.elements):
+        assert _rel(got.force, want.force) < 1e-10 and _rel(got.energy, want.energy) < 1e-10
+        assert (got.length is None) == (want.length is None)
+        if want.length is not None:
+            assert abs(got.length - want.length) < 1e-12
+
+
+def test_equilibrium_element_states_come_from_the_compiled_outputs_as_evaluate_loads_gives_them(monkeypatch):
+    """Springs, a slack and a taut ligament, a damper and a point force: the compiled result's
+    states are built from its own tensions and lengths (no Python evaluation) and equal those of
+    evaluate_loads; an element of another kind (a joint spring) takes the Python evaluation."""
+    base = lk.LinkageBuilder.from_linkage(M.four_bar(masses=True))
+    base.set_gravity((0.0, -9.81, 0.0))
+    base.add_point("g_pt", "ground", (0.2, 0.4, 0.0), coordinates="global")
+    base.add_point("c_pt", "coupler", (0.25, 0.3, 0.0), coordinates="global")
+    base.add_point("g_far", "ground", (0.9, 0.9, 0.0), coordinates="global")
+    base.add_element(lk.PointSpring("spring", "g_pt", "c_pt", 300.0, 0.05))
+    base.add_element(lk.Ligament("taut", "g_pt", "c_pt", lk.ParabolicLinearLaw(400.0, 0.05)))
+    base.add_element(lk.Ligament("slack", "g_far", "c_pt", lk.ParabolicLinearLaw(400.0, 5.0)))
+    base.add_element(lk.PointDamper("damper", "g_pt", "c_pt", 0.4))
+    base.add_element(lk.PointForce("push", "c_pt", 2.0, direction=(1.0, 0.0, 0.0)))
+    model = base.build().compile()
+    import importlib
+    eq_module = importlib.import_module("linkage.analysis.equilibrium")
+    calls = []
+    python_evaluation = eq_module.evaluate_loads
+    monkeypatch.setattr(eq_module, "evaluate_loads", lambda *a, **k: calls.append(1) or python_evaluation(*a, **k))
+    results = {}
+    for be in ("compiled", "python"):
+        calls.clear()
+        results[be] = lk.equilibrium(model, inputs={"A": 0.9}, backend=be).raise_if_failed()
+        if be == "compiled":
+            assert not calls, "the compiled equilibrium evaluated the loads in Python"
+    assert results["compiled"].backend == "compiled-vm"
+    slack = {e.name: e.slack for e in results["compiled"].elements}
+    assert slack["slack"] and not slack["taut"]
+    for res in results.values():
+        _element_states_match(res, model)
+    with_joint_spring = (*model.linkage.elements, lk.JointSpring("KD", "D", (5.0,), (-1.7,)))
+    calls.clear()
+    res = lk.equilibrium(model, inputs={"A": 0.9}, elements=with_joint_spring, backend="compiled").raise_if_failed()
+    assert res.backend == "compiled-vm" and len(calls) == 1            # the final states only
+    _element_states_match(res, model, with_joint_spring)
