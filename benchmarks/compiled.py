@@ -9,6 +9,8 @@ Issue 11 targets, each printed beside the Python backend's time and the ratio:
 * planar four-bar sweep (361 positions over a full crank turn) <= 30 us per step;
 * 14-link, 5-loop knee topology: closure from a neighbouring configuration <= 50 us;
 * 14-link spring equilibrium (the flexible-ligament knee shape of benchmarks/equilibrium.py) <= 1 ms;
+* the "auto" column: the default backend, timed once a model has spent its virtual-machine
+  time (linkage.compiled_fns.backend.auto_c_after_s, 2 s) and runs as generated C;
 * timed too: the IMP knee's flexible model (equilibrium of knee_models.imp_knee.flexible_linkage)
   and the three-body kick (knee_models.patella_2d, quadriceps pulse, two unilateral contacts).
 
@@ -36,7 +38,26 @@ import linkage as lk  # noqa: E402
 from linkage import mechanisms as M  # noqa: E402
 from timing import best_of  # noqa: E402
 
-BACKENDS = ("python", "compiled", "compiled-c")
+BACKENDS = ("python", "compiled", "compiled-c", "auto")
+#: what each backend's column is called in the target verdicts
+VERDICT_NAMES = (("compiled", "vm"), ("compiled-c", "c"), ("auto", "auto"))
+
+
+def warm_auto(run: Callable[[], Any], limit_s: float = 60.0) -> tuple[int, float]:
+    """Run ``run`` (an analysis on backend "auto") until "auto" runs it as generated C, i.e. until
+    its model has spent linkage.compiled_fns.backend.auto_c_after_s() seconds on the virtual
+    machine (the runs of the "compiled" column count too); returns (runs, seconds)."""
+    t0 = time.perf_counter()
+    runs = 0
+    while time.perf_counter() - t0 < limit_s:
+        runs += 1
+        if run().backend == "compiled-c":
+            break
+    return runs, time.perf_counter() - t0
+
+
+HEADER = (f"{'':34s} {'python':>10s} {'compiled':>10s} {'compiled-c':>10s} {'auto':>10s}     | "
+          f"vm/py     c/py  auto/py")
 
 
 def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str, scale: float,
@@ -46,14 +67,14 @@ def row(label: str, times: dict[str, float], builds: dict[str, float], unit: str
     for be in BACKENDS:
         t = times.get(be)
         cells.append(f"{t * scale:10.2f}" if t is not None else f"{'-':>10s}")
-    ratios = [f"{py / times[be]:7.1f}x" if be in times and be != "python" else "       -" for be in BACKENDS[1:]]
+    ratios = [f"{py / times[be]:7.1f}x" if be in times and "python" in times else "       -" for be in BACKENDS[1:]]
     tgt = "" if target is None else (f"  target {target * scale:g} {unit}: "
                                      + ", ".join(f"{name} {'met' if times.get(be, np.inf) <= target else 'MISSED'}"
-                                                 for be, name in (("compiled", "vm"), ("compiled-c", "c"))))
+                                                 for be, name in VERDICT_NAMES))
     if min_ratio is not None and "python" in times:
         tgt += f"; >= {min_ratio:g}x: " + ", ".join(
             f"{name} {'met' if py / times.get(be, np.inf) >= min_ratio else 'MISSED'}"
-            for be, name in (("compiled", "vm"), ("compiled-c", "c")))
+            for be, name in VERDICT_NAMES)
     print(f"{label:34s} {' '.join(cells)} {unit:3s} | {' '.join(ratios)} | build vm {builds.get('compiled', 0.0):6.2f} s, "
           f"c {builds.get('compiled-c', 0.0):6.2f} s{tgt}")
 
@@ -68,7 +89,7 @@ def knee_pulse(quick: bool) -> None:
              ("mde", "euler"), ("mde", "semi_implicit_euler"), ("mde", "rk4")]
     print(f"2D knee, 100 N / 0.15 s pulse, run 0.15 s, dt 1e-4 (1500 steps): wall time of the simulate call "
           f"[s]; target <= 0.1 s and >= 20x")
-    print(f"{'':34s} {'python':>10s} {'compiled':>10s} {'compiled-c':>10s}     | vm/py    c/py")
+    print(HEADER)
     for method, integrator in cases:
         opts = E.simulation_options(method, integrator)
         times: dict[str, float] = {}
@@ -77,6 +98,8 @@ def knee_pulse(quick: bool) -> None:
         for be in BACKENDS:
             if quick and be == "python" and (method, integrator) != ("ede", "rk4"):
                 continue
+            if be == "auto":
+                warm_auto(lambda: lk.simulate(knee.model, knee.q0, None, 0.15, 1e-4, opts, backend="auto"))
             res = lk.simulate(knee.model, knee.q0, None, 0.15, 1e-4, opts, backend=be)
             builds[be] = res.build_time_s
             if res.build_time_s > 0.0:                      # time a second, built run
@@ -94,6 +117,8 @@ def four_bar_sweep() -> None:
     times, builds = {}, {}
     for be in BACKENDS:
         data = fb.create_data()
+        if be == "auto":
+            warm_auto(lambda: lk.sweep(fb, "A", values, q0, data=data, backend="auto"))
         builds[be] = lk.sweep(fb, "A", values, q0, data=data, backend=be).build_time_s
         times[be] = best_of(lambda: lk.sweep(fb, "A", values, q0, data=data, backend=be), repeats=3, number=1) / 360
     row("four-bar sweep, per step", times, builds, "us", 1e6, 30e-6)
@@ -106,6 +131,8 @@ def knee_closure() -> None:
     times, builds = {}, {}
     for be in BACKENDS:
         data = knee.create_data()
+        if be == "auto":
+            warm_auto(lambda: lk.close_loops(knee, q_near, data=data, backend="auto"))
         builds[be] = lk.close_loops(knee, q_near, data=data, backend=be).build_time_s
         times[be] = best_of(lambda: lk.close_loops(knee, q_near, data=data, backend=be), number=50)
     row("14-link closure from a neighbour", times, builds, "us", 1e6, 50e-6)
@@ -120,6 +147,8 @@ def knee_equilibrium() -> None:
     times, builds = {}, {}
     for be in BACKENDS:
         data = model.create_data()
+        if be == "auto":
+            warm_auto(lambda: lk.equilibrium(model, starts[0], data=data, backend="auto"))
         builds[be] = lk.equilibrium(model, starts[0], data=data, backend=be).build_time_s
         times[be] = best_of(lambda: [lk.equilibrium(model, s, data=data, backend=be) for s in starts],
                             repeats=3, number=1) / len(starts)
@@ -133,6 +162,8 @@ def imp_flexible() -> None:
     times, builds = {}, {}
     for be in BACKENDS:
         data = model.create_data()
+        if be == "auto":
+            warm_auto(lambda: lk.equilibrium(model, q0, data=data, backend="auto"))
         res = lk.equilibrium(model, q0, data=data, backend=be)
         builds[be] = res.build_time_s
         times[be] = best_of(lambda: lk.equilibrium(model, q0, data=data, backend=be), repeats=2, number=1)
@@ -143,6 +174,8 @@ def three_body_kick() -> None:
     from knee_models import patella_2d as P
     times, builds = {}, {}
     for be in BACKENDS:
+        if be == "auto":
+            warm_auto(lambda: P.kick(backend="auto").simulation)
         res = P.kick(backend=be).simulation
         assert res is not None
         builds[be] = res.build_time_s
@@ -160,11 +193,14 @@ def main() -> int:
     args = ap.parse_args()
     if not args.keep_cache:
         os.environ["ARTHROLAB_CACHE_DIR"] = tempfile.mkdtemp(prefix="arthrolab-bench-cache-")
+    from linkage.compiled_fns.backend import auto_c_after_s
     from linkage.compiled_fns.codegen import find_compiler
     print(f"C compiler: {find_compiler() or 'none (compiled-c runs on the VM)'}; cache "
           f"{os.environ.get('ARTHROLAB_CACHE_DIR', '(user cache)')}; load average {os.getloadavg()[0]:.1f} "
           f"on {os.cpu_count()} CPUs")
-    print(f"{'':34s} {'python':>10s} {'compiled':>10s} {'compiled-c':>10s}     | vm/py    c/py")
+    print(f"auto: the SX virtual machine until a model has spent {auto_c_after_s():g} s on it in this process, "
+          f"then generated C; its column is timed after that (the runs to get there are not timed)")
+    print(HEADER)
     four_bar_sweep()
     knee_closure()
     knee_equilibrium()

@@ -11,12 +11,18 @@ import tempfile
 import numpy as np
 import pytest
 
-# Hypothesis keeps a cache directory (./.hypothesis by default): send it to a temporary folder.
-# Both folders are removed when the test run ends.
-for _variable, _prefix in (("HYPOTHESIS_STORAGE_DIRECTORY", "arthrolab-hypothesis-"), ("MPLCONFIGDIR", "arthrolab-mpl-")):
+# Hypothesis keeps a cache directory (./.hypothesis by default), matplotlib its configuration and
+# the compiled backend its C libraries (linkage.compiled_fns.codegen): send them to temporary
+# folders, removed when the test run ends.
+for _variable, _prefix in (("HYPOTHESIS_STORAGE_DIRECTORY", "arthrolab-hypothesis-"), ("MPLCONFIGDIR", "arthrolab-mpl-"),
+                           ("ARTHROLAB_CACHE_DIR", "arthrolab-c-cache-")):
     if _variable not in os.environ:
         os.environ[_variable] = tempfile.mkdtemp(prefix=_prefix)
         atexit.register(shutil.rmtree, os.environ[_variable], ignore_errors=True)
+# "auto" keeps every model on the SX virtual machine here (it would move a model that has used 2 s
+# of it to generated C, which gives the same results to the bit, after a compilation that would
+# only lengthen the run); tests/linkage/test_backends.py tests that move with its own setting.
+os.environ.setdefault("ARTHROLAB_AUTO_C_AFTER_S", "never")
 from hypothesis import configuration as _hypothesis_configuration  # noqa: E402
 from hypothesis import settings  # noqa: E402
 

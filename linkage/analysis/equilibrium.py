@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from ..compiled import Data, Model, workspace
 from ..compiled_fns.backend import resolve_backend_in
+from ..compiled_fns.runtime import add_vm_time
 from ..constraints import joint_values, joint_variable_rows, residual_and_jacobian
 from ..compiled_fns.support import unsupported_reason
 from ..exceptions import SurfaceDomainError, UnsupportedModelError
@@ -339,12 +340,15 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     held = dict(inputs or {})
     from ..compiled_fns.support import elements_key, elements_reason
     extra = elements_reason(elements) if elements is not None else None
+    key_of_elements = None
     if elements is not None and extra is None:
         try:
-            elements_key(elements)
+            key_of_elements = elements_key(elements)
         except UnsupportedModelError as exc:
             extra = str(exc)
-    be = resolve_backend_in(data, backend, unsupported_option=None if extra is None else f"elements: {extra}")
+    signature = ("equilibrium", tuple(names), key_of_elements)
+    be = resolve_backend_in(data, backend, unsupported_option=None if extra is None else f"elements: {extra}",
+                            signature=signature)
     costs = BuildCosts()
     t_start = time.perf_counter()
     closure_backend = "python" if be.execution is None else ("compiled-c" if be.execution == "c" else "compiled")
@@ -442,6 +446,8 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     residual = float(np.abs(g).max()) if g.size else 0.0
     potential, element_states = _final_loads(model, state, elements, data)
     wall = time.perf_counter() - t_start - costs.total_s
+    if be.execution == "vm":
+        add_vm_time(model, signature, wall)
     return EquilibriumResult(q, status, it, residual, K, N, eigs, _verdict(eigs, opts.stability_tol),
                              potential, element_states, msg, model, be.name, costs.total_s, wall,
                              be.message)

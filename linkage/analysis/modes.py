@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from ..compiled import Data, Model, workspace
 from ..compiled_fns.backend import resolve_backend
+from ..compiled_fns.runtime import add_vm_time
 from ..exceptions import ModelError, UnsupportedModelError
 from ..loads import evaluate_loads
 from ..results import SolverStatus, StatusMixin, freeze_arrays
@@ -99,7 +100,8 @@ def natural_frequencies(model: Model, q: FloatArray, inputs: Sequence[str] = (),
     names = list(inputs)
     for n in names:
         model.record(n)
-    be = resolve_backend(model, backend)
+    signature = ("modes",)
+    be = resolve_backend(model, backend, signature=signature)
     costs = BuildCosts()
     t_start = time.perf_counter()
     H = M = None
@@ -119,8 +121,11 @@ def natural_frequencies(model: Model, q: FloatArray, inputs: Sequence[str] = (),
     def finish(freqs: FloatArray, zetas: FloatArray, shapes: FloatArray, taus: FloatArray, utaus: FloatArray,
                Mr: FloatArray, Kr: FloatArray, Cr: FloatArray, N: FloatArray, status: SolverStatus,
                msg: str) -> ModesResult:
+        wall = time.perf_counter() - t_start - costs.total_s
+        if be.execution == "vm":
+            add_vm_time(model, signature, wall)
         return ModesResult(freqs, zetas, shapes, taus, utaus, Mr, Kr, Cr, N, status, msg, be.name, costs.total_s,
-                           time.perf_counter() - t_start - costs.total_s, be.message)
+                           wall, be.message)
     if f == 0:
         return finish(empty, empty, np.zeros((0, model.nv)), empty, empty, np.zeros((0, 0)), np.zeros((0, 0)),
                       np.zeros((0, 0)), N, SolverStatus.CONVERGED, "no free coordinate")

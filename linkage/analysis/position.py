@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..compiled import Data, Model, workspace
 from ..compiled_fns.backend import resolve_backend, resolve_backend_in
-from ..compiled_fns.runtime import BuildCosts
+from ..compiled_fns.runtime import BuildCosts, add_vm_time
 from ..constraints import joint_values, loop_of_row, scaled
 from ..exceptions import ClosureError, ConvergenceError, ModelError, SurfaceDomainError
 from ..results import SolverStatus, StatusMixin, freeze_arrays
@@ -273,7 +273,8 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     data = workspace(model, data)
     q = model.check_configuration(model.design_q if q0 is None else q0, "q0")
     names, targets = normalise_inputs(model, inputs)
-    be = resolve_backend_in(data, backend, kinematics_only=True)
+    signature = ("closure", tuple(names))
+    be = resolve_backend_in(data, backend, kinematics_only=True, signature=signature)
     costs = BuildCosts()
     t0 = time.perf_counter()
     if be.execution is not None:
@@ -282,6 +283,8 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     else:
         q, status, it, norm, msg, (F, _) = _newton_full(model, np.array(q), names, targets, opts, data)
     wall = time.perf_counter() - t0 - costs.total_s
+    if be.execution == "vm":
+        add_vm_time(model, signature, wall)
     r = F[:model.n_constraints].copy()
     worst = _worst_loop(model, data, r)
     if status is not SolverStatus.CONVERGED:
@@ -393,7 +396,8 @@ def sweep(model: Model, joint: str, values: "ArrayLike", q0: FloatArray | None =
     names, targets = normalise_inputs(model, all_inputs)
     q_start = model.check_configuration(model.design_q if q0 is None else q0, "q0")
     k = 0
-    be = resolve_backend(model, backend, kinematics_only=True)
+    signature = ("sweep", tuple(names))
+    be = resolve_backend(model, backend, kinematics_only=True, signature=signature)
     costs = BuildCosts()
     compiled_step = None
     if be.execution is not None:
@@ -409,8 +413,11 @@ def sweep(model: Model, joint: str, values: "ArrayLike", q0: FloatArray | None =
 
     def finish(status: SolverStatus, stopped_at: float | None, reason: str, values: FloatArray, qs: FloatArray,
                iterations: NDArray[np.int64], norms: FloatArray) -> SweepResult:
-        return SweepResult(joint, values, qs, iterations, norms, status, stopped_at, reason,
-                           time.perf_counter() - t0 - costs.total_s, model, be.name, costs.total_s, be.message)
+        wall = time.perf_counter() - t0 - costs.total_s
+        if be.execution == "vm":
+            add_vm_time(model, signature, wall)
+        return SweepResult(joint, values, qs, iterations, norms, status, stopped_at, reason, wall, model, be.name,
+                           costs.total_s, be.message)
     if st is not SolverStatus.CONVERGED:
         return finish(st, float(vals[0]), f"sweep of {joint!r}: the first closure failed ({msg}), residual {nrm:.3e}",
                       np.zeros(0), np.zeros((0, model.nq)), np.zeros(0, dtype=np.int64), np.zeros(0))

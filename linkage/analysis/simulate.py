@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from ..compiled import Data, Model, workspace
 from ..compiled_fns.backend import resolve_backend
+from ..compiled_fns.runtime import add_vm_time
 from ..constraints import constraints_with_modes, contact_gaps, joint_values
 from ..exceptions import ModelError, SingularConfigurationError, SurfaceDomainError
 from ..forces import Ligament, PointDamper, PointSpring
@@ -983,7 +984,8 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
     v = np.zeros(model.nv) if v0 is None else model.check_velocity(v0, "v0")
     data = workspace(model, data)
     exact_newmark = opts.method == "newmark" and opts.newmark_jacobian == "exact"
-    be = resolve_backend(model, backend)
+    signature = ("simulate", opts.method, opts.integrator, opts.newmark_jacobian, tuple(opts.unilateral))
+    be = resolve_backend(model, backend, signature=signature)
     if exact_newmark and be.execution is None:
         raise ModelError("newmark_jacobian='exact' needs the compiled backend (automatic differentiation)"
                          + (f": {be.message}" if be.message else ""))
@@ -1044,6 +1046,9 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
         status, msg = SolverStatus.SINGULAR_JACOBIAN, str(exc)
     except SurfaceDomainError as exc:
         status, msg = SolverStatus.STOPPED, f"stopped at t = {t:.6g} s: a contact left its surface: {exc}"
+    wall = _time.perf_counter() - t_wall - costs.total_s
+    if be.execution == "vm":
+        add_vm_time(model, signature, wall)
     n_out = rec.n
     scalars, normals, tensions, lengths = rec.columns()
     T_arr, V_arr = scalars[:, 0].copy(), scalars[:, 1].copy()
@@ -1054,7 +1059,7 @@ def simulate(model: Model, q0: FloatArray, v0: FloatArray | None, t_end: float, 
         (T_arr + V_arr) if conservative else None, scalars[:, 2].copy(),
         {p: normals[:, k].copy() for k, p in enumerate(pair_names)}, np.array(its, dtype=np.int64),
         tuple(events), opts.method, "newmark" if opts.method == "newmark" else opts.integrator, n_done,
-        dyn.evaluations, _time.perf_counter() - t_wall - costs.total_s, status, msg, model,
+        dyn.evaluations, wall, status, msg, model,
         {e: tensions[:, k].copy() for k, e in enumerate(tp_names)},
         {e: lengths[:, k].copy() for k, e in enumerate(tp_names)}, dyn.backend, costs.total_s,
         be.message)

@@ -2,9 +2,17 @@
 natural_frequencies), in the spirit of qpsolvers' ``solver=``: one named argument, a documented
 default, the backend that actually ran recorded on the result.
 
-* ``"auto"`` (default): the compiled functions on CasADi's SX virtual machine where the tracer
-  covers the model and the options, else the Python backend, with a one-line message naming
-  what is not covered (on the result's ``backend_message`` and as a :class:`BackendWarning`);
+* ``"auto"`` (default): the compiled functions where the tracer covers the model and the
+  options, else the Python backend, with a one-line message naming what is not covered (on the
+  result's ``backend_message`` and as a :class:`BackendWarning`). The compiled functions run on
+  CasADi's SX virtual machine, which starts at once (a model's functions build in 0.02-0.6 s);
+  once an analysis of a model (its kind and the options that select its functions: the held
+  inputs, the elements, the method) has spent :func:`auto_c_after_s` seconds on the virtual
+  machine in this process (default 2 s; ``$ARTHROLAB_AUTO_C_AFTER_S``, ``never`` to stay on it)
+  and a C compiler works, it runs on generated C from the next call on (compiled once, 0.6-6 s
+  per function, then cached on disk). Analyses that each build new functions (equilibria under
+  a new extra load every time, a new model every sample) stay on the virtual machine. The virtual machine and the generated C evaluate the same
+  operations in the same order: their results are identical to the bit, only the time differs;
 * ``"python"``: the reference implementation (numpy and Pinocchio);
 * ``"compiled"``: the compiled functions on the SX virtual machine (raises
   :class:`~linkage.UnsupportedModelError` where the tracer does not cover the model);
@@ -17,15 +25,23 @@ Results record ``backend`` as ``"python"``, ``"compiled-vm"`` or ``"compiled-c"`
 from __future__ import annotations
 
 import argparse
+import functools
+import math
+import os
 import warnings
 from dataclasses import dataclass
 from typing import Any
 
 from ..compiled import Data, Model
-from ..exceptions import SolverNotFoundError, UnsupportedModelError
+from ..exceptions import SolverNotFoundError, UnsupportedModelError, UsageError
 from .support import unsupported_reason
 
 BACKENDS = ("auto", "python", "compiled", "compiled-c")
+#: environment variable: seconds of virtual-machine time before "auto" moves a model to C
+C_AFTER_ENV = "ARTHROLAB_AUTO_C_AFTER_S"
+#: its default [s]: about a C compilation's time, so that compiling at most doubles the
+#: time a model has cost when it pays back (a 14-link closure: 135 us on the VM, 27 us as C)
+DEFAULT_C_AFTER_S = 2.0
 
 
 class BackendWarning(UserWarning):
@@ -52,14 +68,75 @@ _VM = Backend("compiled-vm", "vm")
 _C = Backend("compiled-c", "c")
 
 
+def auto_c_after_s() -> float:
+    """Seconds of analysis time a model spends on the SX virtual machine, in this process,
+    before the "auto" backend runs it as generated C (``inf``: never); from
+    ``$ARTHROLAB_AUTO_C_AFTER_S`` (a number >= 0, or ``never``), default
+    :data:`DEFAULT_C_AFTER_S`.
+
+    Raises
+    ------
+    UsageError
+        The variable is set to something else."""
+    return _parse_c_after(os.environ.get(C_AFTER_ENV))
+
+
+@functools.lru_cache(maxsize=8)
+def _parse_c_after(raw: str | None) -> float:
+    text = (raw or "").strip().lower()
+    if not text:
+        return DEFAULT_C_AFTER_S
+    if text == "never":
+        return math.inf
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not value >= 0.0:
+        raise UsageError(f"${C_AFTER_ENV}={raw!r}: expected seconds >= 0 or 'never'")
+    return value
+
+
+@functools.lru_cache(maxsize=8)
+def _compiler_works(compiler: str) -> bool:
+    """Whether ``compiler`` builds and loads a one-line generated function (once per process and
+    compiler; a failure is warned about once and keeps "auto" on the virtual machine)."""
+    import casadi as ca
+
+    from .codegen import CodegenError, compile_function
+    x = ca.SX.sym("x")
+    try:
+        probe, _, _ = compile_function(ca.Function("arthrolab_probe", [x], [2.0 * x]))
+        ok = float(probe(1.5)) == 3.0
+    except (CodegenError, OSError, RuntimeError) as exc:
+        warnings.warn(f"auto backend: the C compiler {compiler} failed on a test function ({exc}); "
+                      "the compiled functions stay on the SX virtual machine", BackendWarning, stacklevel=2)
+        return False
+    return ok
+
+
+def _auto_execution(model: Model, signature: Any) -> Backend:
+    """"auto" on a covered model: the virtual machine, or C once the analysis ``signature`` has
+    earned it."""
+    from .runtime import vm_seconds
+    if signature is None or vm_seconds(model, signature) < auto_c_after_s():
+        return _VM
+    from .codegen import find_compiler
+    compiler = find_compiler()
+    return _C if compiler is not None and _compiler_works(compiler) else _VM
+
+
 def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = False,
-                    unsupported_option: str | None = None, stacklevel: int = 3) -> Backend:
+                    unsupported_option: str | None = None, stacklevel: int = 3,
+                    signature: Any = None) -> Backend:
     """The backend that runs an analysis of ``model`` asked for ``requested``.
 
     ``kinematics_only``: the analysis uses only the model's joints and surfaces (closure,
     sweeps), so unsupported force elements do not matter; ``unsupported_option``: an option of
     the analysis that the compiled path does not implement (named in the message);
-    ``stacklevel``: of the :class:`BackendWarning` (3: the caller of the analysis).
+    ``stacklevel``: of the :class:`BackendWarning` (3: the caller of the analysis);
+    ``signature``: the analysis whose virtual-machine time decides "auto" between the virtual
+    machine and C (:func:`linkage.compiled_fns.runtime.add_vm_time`; None: the virtual machine).
 
     Raises
     ------
@@ -90,20 +167,26 @@ def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = Fal
             warnings.warn(message, BackendWarning, stacklevel=stacklevel)
             return Backend("compiled-vm", "vm", message)
         return _C
+    if requested == "auto":
+        return _auto_execution(model, signature)
     return _VM
 
 
 def resolve_backend_in(data: Data, requested: str, *, kinematics_only: bool = False,
-                       unsupported_option: str | None = None) -> Backend:
+                       unsupported_option: str | None = None, signature: Any = None) -> Backend:
     """:func:`resolve_backend` for ``data.model``, kept in the workspace once it resolves to
     compiled functions (the model does not change, and the look-up of a C compiler is then not
     repeated by every analysis of a loop of analyses)."""
-    key = ("backend", requested, kinematics_only, unsupported_option)
+    key = ("backend", requested, kinematics_only, unsupported_option, signature)
     hit: Backend | None = data.buffers.get(key)
     if hit is None:
         hit = resolve_backend(data.model, requested, kinematics_only=kinematics_only,
-                              unsupported_option=unsupported_option, stacklevel=4)
+                              unsupported_option=unsupported_option, stacklevel=4, signature=signature)
         if hit.compiled:
+            data.buffers[key] = hit
+    elif requested == "auto" and hit is _VM:
+        hit = _auto_execution(data.model, signature)          # (it may have earned C since)
+        if hit is _C:
             data.buffers[key] = hit
     return hit
 
@@ -111,8 +194,9 @@ def resolve_backend_in(data: Data, requested: str, *, kinematics_only: bool = Fa
 def add_backend_option(parser: "argparse.ArgumentParser") -> None:
     """``--backend {auto,python,compiled,compiled-c}`` of a command-line analysis."""
     parser.add_argument("--backend", choices=BACKENDS, default="auto",
-                        help="numerics: auto (compiled where supported, else python), python, compiled "
-                             "(SX virtual machine) or compiled-c (generated C, cached) (default auto)")
+                        help="numerics: auto (compiled where supported, else python; generated C once an "
+                             "analysis has used 2 s on the SX virtual machine), python, compiled (SX virtual "
+                             "machine) or compiled-c (generated C, cached) (default auto)")
 
 
 def backend_fields(result: Any) -> dict[str, Any]:
@@ -124,4 +208,5 @@ def backend_fields(result: Any) -> dict[str, Any]:
             "backend_message": getattr(result, "backend_message", "")}
 
 
-__all__ = ["BACKENDS", "Backend", "BackendWarning", "resolve_backend", "resolve_backend_in", "add_backend_option", "backend_fields"]
+__all__ = ["BACKENDS", "C_AFTER_ENV", "DEFAULT_C_AFTER_S", "Backend", "BackendWarning", "auto_c_after_s",
+           "resolve_backend", "resolve_backend_in", "add_backend_option", "backend_fields"]

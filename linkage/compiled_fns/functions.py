@@ -239,8 +239,8 @@ def lu_solve(A: SX, b: SX, A0: Any) -> tuple[SX, SX]:
     # max |A_ij| without the non-finite guard of _max_abs: a NaN or inf in A reaches x and the
     # residual below, whose guarded norm refuses the solve
     a_max: SX = SX(0.0)
-    for entry in A.nonzeros():
-        a_max = ca.fmax(a_max, ca.fabs(entry))
+    for k in range(A.nnz()):
+        a_max = ca.fmax(a_max, ca.fabs(A.nz[k]))
     smallest: SX = ca.fabs(pivots[0])
     for pv in pivots[1:]:
         smallest = ca.fmin(smallest, ca.fabs(pv))

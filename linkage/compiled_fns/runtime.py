@@ -91,6 +91,10 @@ class CompiledModel:
         self._functions: dict[tuple[Hashable, str], ca.Function] = {}
         self._lock = threading.RLock()
         self.memo: dict[Hashable, Any] = {}       # shared SX sub-expressions of the builders
+        #: analysis time [s] spent on the SX virtual machine in this process, by analysis
+        #: signature (kind and the options that select its functions): the "auto" backend's
+        #: measure of an analysis worth compiling to C (.backend)
+        self.vm_seconds: dict[Hashable, float] = {}
 
     def function(self, key: Hashable, builder: Builder, execution: str = "vm",
                  costs: BuildCosts | None = None) -> ca.Function:
@@ -167,6 +171,12 @@ class FunctionCache:
                 self._by_model[model] = cm
             return cm
 
+    def peek(self, model: Model) -> CompiledModel | None:
+        """The compiled functions of ``model`` if they were built in this process, else None
+        (nothing is built)."""
+        key = model.fingerprint
+        return self._by_fingerprint.get(key) if key is not None else self._by_model.get(model)
+
     def clear(self) -> None:
         with self._lock:
             self._by_fingerprint.clear()
@@ -175,6 +185,20 @@ class FunctionCache:
 
 #: The process-wide cache (immutable functions only; see the module docstring).
 FUNCTION_CACHE = FunctionCache()
+
+
+def add_vm_time(model: Model, signature: Hashable, seconds: float) -> None:
+    """Count ``seconds`` of analysis time on the SX virtual machine against the analysis
+    ``signature`` (e.g. ``("closure", names)``) of ``model``."""
+    cm = FUNCTION_CACHE.peek(model)
+    if cm is not None:
+        cm.vm_seconds[signature] = cm.vm_seconds.get(signature, 0.0) + seconds
+
+
+def vm_seconds(model: Model, signature: Hashable) -> float:
+    """Seconds of SX-virtual-machine time counted against ``signature`` of ``model``."""
+    cm = FUNCTION_CACHE.peek(model)
+    return 0.0 if cm is None else cm.vm_seconds.get(signature, 0.0)
 
 
 def bound(data: Data, key: Hashable, builder: Builder, execution: str = "vm",
@@ -190,4 +214,4 @@ def bound(data: Data, key: Hashable, builder: Builder, execution: str = "vm",
     return bf
 
 
-__all__ = ["BoundFunction", "BuildCosts", "CompiledModel", "FunctionCache", "FUNCTION_CACHE", "bound"]
+__all__ = ["BoundFunction", "BuildCosts", "CompiledModel", "FunctionCache", "FUNCTION_CACHE", "add_vm_time", "bound", "vm_seconds"]

@@ -208,6 +208,60 @@ def test_generated_c_is_built_once_into_the_cache_directory(tmp_path, monkeypatc
     np.testing.assert_allclose(np.array(loaded([0.3, 0.4])).ravel(), np.sin([0.3, 0.4]) * 0.3, rtol=1e-15)
 
 
+def test_auto_moves_a_model_to_generated_c_once_it_has_used_its_virtual_machine_time(tmp_path, monkeypatch):
+    """"auto" runs a model on the SX virtual machine until the model has spent
+    $ARTHROLAB_AUTO_C_AFTER_S seconds there, then on generated C (compiled then, its time in
+    build_time_s); the results are identical to the bit. "never" keeps it on the VM; a value
+    that is not seconds is refused by name."""
+    if find_compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    monkeypatch.setenv("ARTHROLAB_CACHE_DIR", str(tmp_path))
+    model = M.four_bar(0.15, 0.45, 0.35, 0.4871).compile()           # lengths no other test uses
+    q0 = lk.close_loops(model, inputs={"A": 0.6}, backend="python").q
+    values = np.linspace(0.6, 0.6 + 2 * np.pi, 61)
+    monkeypatch.setenv("ARTHROLAB_AUTO_C_AFTER_S", "never")
+    data = model.create_data()
+    on_vm = [lk.sweep(model, "A", values, q0, data=data) for _ in range(3)]
+    assert {r.backend for r in on_vm} == {"compiled-vm"}
+    from linkage.compiled_fns.runtime import vm_seconds
+    spent = vm_seconds(model, ("sweep", ("A",)))
+    assert spent == pytest.approx(sum(r.wall_time_s for r in on_vm))
+    assert vm_seconds(model, ("closure", ("A",))) == 0.0           # counted by analysis
+    # a threshold below what the model has spent: the next analyses run as C, on the same Data
+    monkeypatch.setenv("ARTHROLAB_AUTO_C_AFTER_S", f"{0.5 * spent!r}")
+    first_c = lk.sweep(model, "A", values, q0, data=data)
+    again = lk.sweep(model, "A", values, q0, data=data)
+    assert first_c.backend == again.backend == "compiled-c"
+    assert first_c.build_time_s > 0.0 and again.build_time_s == 0.0
+    np.testing.assert_array_equal(first_c.q, on_vm[0].q)
+    # the closures of this model have not spent that time: still the VM, the same numbers
+    closed = {be: lk.close_loops(model, inputs={"A": 1.3}, backend=be) for be in ("auto", "compiled-c")}
+    assert closed["auto"].backend == "compiled-vm" and closed["compiled-c"].backend == "compiled-c"
+    np.testing.assert_array_equal(closed["auto"].q, closed["compiled-c"].q)
+    for bad in ("soon", "-1"):
+        monkeypatch.setenv("ARTHROLAB_AUTO_C_AFTER_S", bad)
+        with pytest.raises(lk.UsageError, match="ARTHROLAB_AUTO_C_AFTER_S"):
+            lk.close_loops(model, inputs={"A": 1.3}, data=model.create_data())
+
+
+def test_auto_stays_on_the_virtual_machine_when_the_compiler_fails(tmp_path, monkeypatch):
+    """A compiler that fails on the probe function: "auto" warns once and stays on the VM."""
+    monkeypatch.setenv("ARTHROLAB_CACHE_DIR", str(tmp_path))
+    broken = tmp_path / "broken-cc"
+    broken.write_text("#!/bin/sh\necho 'this compiler is broken' >&2\nexit 1\n")
+    broken.chmod(0o755)
+    monkeypatch.setenv("CC", str(broken))
+    monkeypatch.setenv("ARTHROLAB_AUTO_C_AFTER_S", "0")
+    model = M.slider_crank().compile()
+    lk.close_loops(model, inputs={"A": 1.1}, backend="compiled")         # the model has its functions
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = lk.close_loops(model, inputs={"A": 1.2})
+    assert res.backend == "compiled-vm" and res.converged
+    assert any(issubclass(w.category, BackendWarning) and "failed on a test function" in str(w.message)
+               for w in caught)
+
+
 def test_cli_json_reports_the_backend_and_the_times(capsys):
     """``simulate`` and ``position --sweep`` accept --backend and report backend, build_time_s and
     wall_time_s (the analysis alone); both backends give the same document otherwise."""
