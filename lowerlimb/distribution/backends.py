@@ -4,6 +4,8 @@
   one power cone per muscle (``t_i >= x_i^3`` as ``(t_i, 1, x_i) in K_pow(1/3)``), quadratic
   criteria through its quadratic objective, linear ones directly, and every shear cone of eq 36
   as an exact second-order cone. A primal infeasibility certificate proves a frame infeasible.
+  The interior point's solution is then polished by Newton on its active set
+  (:func:`polish_on_active_set`): its forces are otherwise good to 1e-5 .. 1e-4 only.
 * :func:`solve_sqp` - sequential quadratic programming for the cubic criterion (one QP for the
   quadratic criteria), the QP subproblems through :func:`qpsolvers.solve_problem`; shear cones
   as inscribed pyramids.
@@ -38,7 +40,7 @@ if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
 
 __all__ = ["ScaledProblem", "scale_problem", "solve_conic", "solve_sqp", "solve_lp",
-           "min_slack", "diagnose", "BackendResult", "MinSlack"]
+           "min_slack", "diagnose", "BackendResult", "MinSlack", "Polish", "polish_on_active_set"]
 
 FloatArray = NDArray[np.float64]
 _EMPTY = np.zeros(0)
@@ -341,8 +343,160 @@ def solve_conic(sc: ScaledProblem, opts: DistributionOptions) -> BackendResult:
     if name == "AlmostSolved":
         name = "AlmostSolved (reduced accuracy)"
     z = np.asarray(sol.x, dtype=np.float64)[:nz] if status is SolverStatus.CONVERGED else None
-    return BackendResult(z, status, int(sol.iterations), 0, f"Clarabel: {name}",
-                         float(sol.r_dual))
+    message, dual = f"Clarabel: {name}", float(sol.r_dual)
+    if z is not None and (np.any(sc.cubic > 0.0) or np.any(sc.quadratic > 0.0)):
+        polish = polish_on_active_set(sc, z)
+        if polish.z is not None:
+            z, dual = polish.z, polish.residual_after
+            message += (f"; polished on its active set by Newton ({polish.iterations} iterations, KKT "
+                        f"residual {polish.residual_before:.1e} -> {polish.residual_after:.1e})")
+        else:
+            message += f"; not polished: {polish.reason}"
+    return BackendResult(z, status, int(sol.iterations), 0, message, dual)
+
+
+# --------------------------------------------------------------------------------------------
+# Newton polish of an interior-point solution on its active set
+# --------------------------------------------------------------------------------------------
+#: distance [scaled units] within which Clarabel's point is taken to lie on a bound, row or cone
+_ACTIVE_TOL: Final = 1e-6
+#: Newton iterations of the polish
+_POLISH_MAX_ITER: Final = 20
+
+
+@dataclass(slots=True)
+class Polish:
+    """Outcome of :func:`polish_on_active_set`: the polished point (None: not taken), the KKT
+    residual before and after [scaled units], the Newton iterations and why it was not taken."""
+
+    z: FloatArray | None
+    residual_before: float
+    residual_after: float
+    iterations: int
+    reason: str = ""
+
+
+def polish_on_active_set(sc: ScaledProblem, z0: FloatArray) -> Polish:
+    """Newton's method on the KKT conditions of ``sc`` with the constraints that are active at
+    ``z0`` (an interior-point solution) held as equalities: the bounds within
+    :data:`_ACTIVE_TOL` fixed at their values, the active inequality rows and shear cones
+    (``|T z + t0| - mu (n z + n0) = 0``, smooth away from its apex) kept, every other
+    constraint dropped.
+
+    An interior point stops where the gap of the objective is within its tolerance; where the
+    objective is flat (the cubic criterion at its optimum) that fixes the forces only to about
+    the square root of the gap (1e-11 -> 3e-5 relative, measured). Newton on the active set
+    converges quadratically from there. The polished point is taken only if it keeps every
+    dropped constraint, every free variable inside its bounds, the multipliers of the kept
+    inequalities and the bound forces of the fixed variables of the right sign, and an
+    objective no worse than ``z0``'s; else ``z`` is None with the reason."""
+    nz = sc.nz
+    lo, hi = sc.lower, sc.upper
+    cubic, quad = sc.cubic, sc.quadratic
+    at_lo = np.isfinite(lo) & (z0 - lo <= _ACTIVE_TOL)
+    at_hi = np.isfinite(hi) & (hi - z0 <= _ACTIVE_TOL) & ~at_lo
+    free = ~(at_lo | at_hi)
+    z = z0.copy()
+    z[at_lo] = lo[at_lo]
+    z[at_hi] = hi[at_hi]
+    G, h = sc.ineq_matrix, sc.ineq_rhs
+    rows_G = np.flatnonzero(h - G @ z0 <= _ACTIVE_TOL) if G.shape[0] else np.zeros(0, dtype=np.int64)
+    kept_cones, dropped_cones = [], []
+    for c in sc.cones:
+        normal = float(c.normal_row @ z0 + c.normal_offset)
+        tangent = float(np.linalg.norm(c.tangent_rows @ z0 + c.tangent_offsets))
+        if c.mu * normal - tangent <= _ACTIVE_TOL * max(1.0, abs(normal)):
+            if tangent < 1e-9:
+                return Polish(None, math.nan, math.nan, 0, f"shear cone {c.label!r} active at its apex")
+            kept_cones.append(c)
+        else:
+            dropped_cones.append(c)
+    E, e = sc.eq_matrix, sc.eq_rhs
+    n_lin = E.shape[0] + rows_G.size
+    n_con = n_lin + len(kept_cones)
+    F = np.flatnonzero(free)
+    nf = F.size
+
+    def constraints(zz: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """c(z) (n_con,) and its Jacobian (n_con, nz)."""
+        values = [E @ zz - e, G[rows_G] @ zz - h[rows_G]]
+        jac = [E, G[rows_G]]
+        for cone in kept_cones:
+            u = cone.tangent_rows @ zz + cone.tangent_offsets
+            nu = float(np.linalg.norm(u))
+            values.append(np.array([nu - cone.mu * (cone.normal_row @ zz + cone.normal_offset)]))
+            jac.append(((u @ cone.tangent_rows) / nu - cone.mu * cone.normal_row)[None, :])
+        return np.concatenate(values), np.vstack(jac)
+
+    def cone_hessian(zz: FloatArray, y_cones: FloatArray) -> FloatArray:
+        H = np.zeros((nz, nz))
+        for cone, y in zip(kept_cones, y_cones):
+            T = cone.tangent_rows
+            u = T @ zz + cone.tangent_offsets
+            nu = float(np.linalg.norm(u))
+            H += y * (T.T @ ((np.eye(u.size) - np.outer(u, u) / nu ** 2) / nu) @ T)
+        return H
+
+    def kkt(zz: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        cval, A = constraints(zz)
+        grad = sc.gradient(zz)
+        return grad + A.T @ y, cval, A
+
+    cval, A = constraints(z)
+    grad = sc.gradient(z)
+    if nf == 0:
+        return Polish(None, math.nan, math.nan, 0, "every variable on a bound")
+    y: FloatArray = (np.asarray(np.linalg.lstsq(A[:, F].T, -grad[F], rcond=None)[0], dtype=np.float64)
+                     if n_con else np.zeros(0))
+    stat, cval, A = kkt(z, y)
+
+    def size(stat_: FloatArray, cval_: FloatArray) -> float:
+        return float(max(np.max(np.abs(stat_[F])), np.max(np.abs(cval_), initial=0.0)))
+    before = size(stat, cval)
+    it = 0
+    for it in range(1, _POLISH_MAX_ITER + 1):
+        H: FloatArray = np.diag(6.0 * cubic * np.abs(z) + quad)
+        if kept_cones:
+            H = H + cone_hessian(z, y[n_lin:])
+        K = np.block([[H[np.ix_(F, F)], A[:, F].T], [A[:, F], np.zeros((n_con, n_con))]])
+        rhs = -np.concatenate([stat[F], cval])
+        try:
+            step = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:
+            # dependent active constraints (more active rows than free variables, or a row
+            # repeated): their multipliers are not unique, the least-squares step still is
+            step = np.linalg.lstsq(K, rhs, rcond=None)[0]
+        if not np.all(np.isfinite(step)):
+            return Polish(None, before, math.nan, it, "non-finite Newton step")
+        z = z.copy()
+        z[F] += step[:nf]
+        y = np.asarray(y + step[nf:], dtype=np.float64)
+        stat, cval, A = kkt(z, y)
+        if size(stat, cval) <= 1e-13 * max(1.0, float(np.max(np.abs(grad)))):
+            break
+    after = size(stat, cval)
+    scale_z = max(1.0, float(np.max(np.abs(z0))))
+    tol = 1e-9 * scale_z
+    if not after < before:
+        return Polish(None, before, after, it, "Newton did not lower the KKT residual")
+    if np.any(z[F] < lo[F] - tol) or np.any(z[F] > hi[F] + tol):
+        return Polish(None, before, after, it, "a free variable crossed its bound")
+    dropped_rows = np.setdiff1d(np.arange(G.shape[0]), rows_G)
+    if dropped_rows.size and np.any(G[dropped_rows] @ z - h[dropped_rows] > tol):
+        return Polish(None, before, after, it, "an inactive inequality became violated")
+    for cone in dropped_cones:
+        normal = float(cone.normal_row @ z + cone.normal_offset)
+        if np.linalg.norm(cone.tangent_rows @ z + cone.tangent_offsets) - cone.mu * normal > tol * max(1.0, abs(normal)):
+            return Polish(None, before, after, it, f"the inactive shear cone {cone.label!r} became violated")
+    y_scale = max(1.0, float(np.max(np.abs(y), initial=0.0)))
+    if np.any(y[E.shape[0]:] < -1e-9 * y_scale):
+        return Polish(None, before, after, it, "an active inequality or cone pulls (negative multiplier)")
+    bound_force = stat                   # at a fixed variable: grad + A^T y = the bound's multiplier
+    if np.any(bound_force[at_lo] < -1e-9 * y_scale) or np.any(bound_force[at_hi] > 1e-9 * y_scale):
+        return Polish(None, before, after, it, "a bound would be left (its multiplier has the wrong sign)")
+    if sc.value(z) > sc.value(z0) + 1e-12 * max(1.0, abs(sc.value(z0))):
+        return Polish(None, before, after, it, "the objective rose")
+    return Polish(z, before, after, it)
 
 
 # --------------------------------------------------------------------------------------------
