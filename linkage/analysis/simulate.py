@@ -630,29 +630,28 @@ class _Recorder:
             new[:self.n] = arr[:self.n]
             setattr(self, name, new)
 
-    def add(self, t: float, q: FloatArray, v: FloatArray, record: StateRecord) -> None:
+    def _next_row(self, t: float, q: FloatArray, v: FloatArray) -> int:
+        """Row of a new state, with its t, q and v written (the count advanced)."""
         if self.n == self.t.shape[0]:
             self._grow()
         k = self.n
         self.t[k] = t
         self.q[k] = q
         self.v[k] = v
+        self.n = k + 1
+        return k
+
+    def add(self, t: float, q: FloatArray, v: FloatArray, record: StateRecord) -> None:
+        k = self._next_row(t, q, v)
         self.scalars[k, 0], self.scalars[k, 1], self.scalars[k, 2] = record[0], record[1], record[2]
         self.normals[k] = record[3]
         self.tensions[k] = record[4]
         self.lengths[k] = record[5]
-        self.n = k + 1
 
     def add_raw(self, t: float, q: FloatArray, v: FloatArray, record: FloatArray) -> None:
         """Add a state with its compiled record vector (see the class docstring)."""
-        if self.n == self.t.shape[0]:
-            self._grow()
-        k = self.n
-        self.t[k] = t
-        self.q[k] = q
-        self.v[k] = v
+        k = self._next_row(t, q, v)           # (first: it may grow self.raw)
         self.raw[k] = record
-        self.n = k + 1
 
     def columns(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """(scalars (n, 3): kinetic, potential, max |Phi|; normals (n, n_pairs); tensions and
