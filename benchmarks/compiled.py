@@ -9,7 +9,7 @@ Issue 11 targets, each printed beside the Python backend's time and the ratio:
 * planar four-bar sweep (361 positions over a full crank turn) <= 30 us per step;
 * 14-link, 5-loop knee topology: closure from a neighbouring configuration <= 50 us;
 * 14-link spring equilibrium (the flexible-ligament knee shape of benchmarks/equilibrium.py) <= 1 ms;
-* the "auto" column: the default backend, timed once a model has spent its virtual-machine
+* the "auto" column: the default backend, timed once the analysis has spent its virtual-machine
   time (linkage.compiled_fns.backend.auto_c_after_s, 2 s) and runs as generated C;
 * timed too: the IMP knee's flexible model (equilibrium of knee_models.imp_knee.flexible_linkage)
   and the three-body kick (knee_models.patella_2d, quadriceps pulse, two unilateral contacts).
@@ -45,8 +45,8 @@ VERDICT_NAMES = (("compiled", "vm"), ("compiled-c", "c"), ("auto", "auto"))
 
 def warm_auto(run: Callable[[], Any], limit_s: float = 60.0) -> tuple[int, float]:
     """Run ``run`` (an analysis on backend "auto") until "auto" runs it as generated C, i.e. until
-    its model has spent linkage.compiled_fns.backend.auto_c_after_s() seconds on the virtual
-    machine (the runs of the "compiled" column count too); returns (runs, seconds)."""
+    that analysis of its model has spent linkage.compiled_fns.backend.auto_c_after_s() seconds on
+    the virtual machine (the runs of the "compiled" column count too); returns (runs, seconds)."""
     t0 = time.perf_counter()
     runs = 0
     while time.perf_counter() - t0 < limit_s:
@@ -198,8 +198,8 @@ def main() -> int:
     print(f"C compiler: {find_compiler() or 'none (compiled-c runs on the VM)'}; cache "
           f"{os.environ.get('ARTHROLAB_CACHE_DIR', '(user cache)')}; load average {os.getloadavg()[0]:.1f} "
           f"on {os.cpu_count()} CPUs")
-    print(f"auto: the SX virtual machine until a model has spent {auto_c_after_s():g} s on it in this process, "
-          f"then generated C; its column is timed after that (the runs to get there are not timed)")
+    print(f"auto: the SX virtual machine until an analysis of a model has spent {auto_c_after_s():g} s on it in "
+          f"this process, then generated C; its column is timed after that (the runs to get there are not timed)")
     print(HEADER)
     four_bar_sweep()
     knee_closure()
