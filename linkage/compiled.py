@@ -227,13 +227,22 @@ class Data:
     model functions. Cheap to make, one per thread; no result is ever read from it (every
     analysis returns its own frozen result), so reusing a Data never changes an answer."""
 
-    __slots__ = ("model", "pin", "buffers")
+    __slots__ = ("model", "_pin", "buffers")
 
     def __init__(self, model: Model) -> None:
         self.model = model
-        self.pin: PinData = model.tree.create_data()
+        self._pin: PinData | None = None
         #: compiled-function buffers bound to this workspace, by function key (linkage.compiled_fns)
         self.buffers: dict[Any, Any] = {}
+
+    @property
+    def pin(self) -> PinData:
+        """The Pinocchio workspace (made on first use: an analysis that runs on compiled
+        functions alone never needs it, and it is most of a Data's making)."""
+        pin = self._pin
+        if pin is None:
+            pin = self._pin = self.model.tree.create_data()
+        return pin
 
     def __repr__(self) -> str:
         return f"Data(model={self.model.name!r})"

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..compiled import Data, Model, workspace
 from ..compiled_fns.backend import resolve_backend, resolve_backend_in
 from ..compiled_fns.runtime import BuildCosts, add_vm_time
-from ..constraints import joint_values, loop_of_row, scaled
+from ..constraints import joint_values, scaled
 from ..exceptions import ClosureError, ConvergenceError, ModelError, SurfaceDomainError
 from ..results import SolverStatus, StatusMixin, freeze_arrays
 from ._common import column_scale, driver_rows, normalise_inputs, stacked
@@ -141,15 +141,27 @@ def _newton_full(model: Model, q: FloatArray, names: list[str], targets: FloatAr
 class _CompiledClosure:
     """The compiled closure of one set of inputs (linkage.compiled_fns), bound to a Data:
     ``__call__(q)`` is one Gauss-Newton step (F [SI], unit-free norm, q (+) dx, domain margin);
-    :meth:`solve` takes three steps in one call."""
+    :meth:`solve` takes three steps in one call. The one-step function is bound on first use
+    (most closures end in :meth:`solve`); ``costs`` is the current analysis's, set by
+    :func:`_compiled_closure`."""
 
     def __init__(self, data: Data, names: list[str], targets: FloatArray, execution: str, costs: Any) -> None:
-        from ..compiled_fns.functions import closure_newton, closure_solve
+        from ..compiled_fns.functions import closure_solve
         from ..compiled_fns.runtime import bound
-        self.fn = bound(data, *closure_newton(names), execution=execution, costs=costs)
-        self.fn.args[1][:] = targets
+        self.data, self.names, self.execution, self.costs = data, names, execution, costs
+        self.targets = targets.copy()
+        self._step: Any = None
         self.solver = bound(data, *closure_solve(names, calls=execution == "c"), execution=execution, costs=costs)
         self.solver.args[1][:] = targets
+
+    def aim(self, targets: FloatArray, costs: Any) -> None:
+        """Hold the inputs at ``targets``; charge builds to ``costs``."""
+        self.costs = costs
+        if targets.size:
+            self.targets[:] = targets
+            self.solver.args[1][:] = targets
+            if self._step is not None:
+                self._step.args[1][:] = targets
 
     def solve(self, q: FloatArray, tol: float) -> tuple[FloatArray, FloatArray, float, int] | None:
         """(q, F, norm, iterations) after three compiled Gauss-Newton steps from q, or None when
@@ -166,7 +178,13 @@ class _CompiledClosure:
         return None
 
     def __call__(self, q: FloatArray) -> tuple[FloatArray, float, FloatArray, float]:
-        fn = self.fn
+        fn = self._step
+        if fn is None:
+            from ..compiled_fns.functions import closure_newton
+            from ..compiled_fns.runtime import bound
+            fn = self._step = bound(self.data, *closure_newton(self.names), execution=self.execution,
+                                    costs=self.costs)
+            fn.args[1][:] = self.targets
         fn.args[0][:] = q
         fn.run()
         out = fn.out
@@ -181,9 +199,8 @@ def _compiled_closure(data: Data, names: list[str], targets: FloatArray, executi
     hit = data.buffers.get(key)
     if hit is None:
         hit = data.buffers[key] = _CompiledClosure(data, names, targets, execution, costs)
-    elif targets.size:
-        hit.fn.args[1][:] = targets
-        hit.solver.args[1][:] = targets
+    else:
+        hit.aim(targets, costs)
     return hit
 
 
@@ -237,7 +254,12 @@ def _worst_loop(model: Model, data: Data, residual: FloatArray) -> str | None:
     if hit is None:
         row_scale, _ = scaled(model, residual=np.ones(model.n_constraints))
         assert row_scale is not None
-        hit = data.buffers["closure rows"] = (row_scale, tuple(loop_of_row(model, i) for i in range(model.n_constraints)))
+        owners = [""] * model.n_constraints
+        for r in model.cut_records:
+            owners[r.row_offset:r.row_offset + r.type.constraint_rows] = [r.name] * r.type.constraint_rows
+        for p in model.pair_records:
+            owners[p.row_offset:p.row_offset + p.pair.n_rows] = [p.name] * p.pair.n_rows
+        hit = data.buffers["closure rows"] = (row_scale, tuple(owners))
     return hit[1][int(np.abs(residual * hit[0]).argmax())]
 
 
