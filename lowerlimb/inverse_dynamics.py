@@ -31,7 +31,6 @@ from typing import Final, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline, CubicSpline
-from scipy.signal import butter, filtfilt
 
 import linkage
 from linkage.constraints import body_poses
@@ -129,6 +128,7 @@ def limb_motion(trial: GaitTrial, time_s: ArrayLike | None = None, *,
         fs = 1.0 / float(np.median(np.diff(t)))
         if not (0.0 < cutoff_hz < 0.5 * fs):
             raise DataError(f"cutoff_hz must lie in (0, {0.5 * fs:.1f}) Hz, got {cutoff_hz}")
+        from scipy.signal import butter, filtfilt   # (here: scipy.signal costs 0.4 s to import)
         b, a = butter(2, cutoff_hz / (0.5 * fs))
         Qf = filtfilt(b, a, Q, axis=0)
         splines = tuple(CubicSpline(t, Qf[:, j]) for j in range(Qf.shape[1]))
