@@ -6,6 +6,11 @@ Prints the time per closure solve and per sweep step for the planar four-bar and
 baselines measured in the same run: the closed-form four-bar position and one dense 22x22
 least-squares solve (the size of the knee's Newton system). Targets on a 2-core machine:
 14-link closure from a neighbouring configuration < 0.5 ms; 100-step sweep < 50 ms.
+
+Every call here is the plain one, on the default backend and without ``data=`` (a new workspace
+each call, as a user's first loop would be written). The compiled backends' own targets
+(issue 11), each against the Python backend and with a workspace kept, are timed by
+``benchmarks/compiled.py``.
 """
 from __future__ import annotations
 

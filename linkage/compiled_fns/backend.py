@@ -39,8 +39,10 @@ from .support import unsupported_reason
 BACKENDS = ("auto", "python", "compiled", "compiled-c")
 #: environment variable: seconds of virtual-machine time before "auto" moves a model to C
 C_AFTER_ENV = "ARTHROLAB_AUTO_C_AFTER_S"
-#: its default [s]: about a C compilation's time, so that compiling at most doubles the
-#: time a model has cost when it pays back (a 14-link closure: 135 us on the VM, 27 us as C)
+#: its default [s]: of the order of a C compilation (0.6-6 s per function), the rule of
+#: renting until the rent equals the price: an analysis that stops right after the switch pays
+#: at most its VM time again plus the compilation (once per machine: the libraries are cached
+#: on disk); one that goes on runs 5x faster (a 14-link closure: 138 us on the VM, 27 us as C)
 DEFAULT_C_AFTER_S = 2.0
 
 
