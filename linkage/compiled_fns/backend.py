@@ -11,8 +11,9 @@ default, the backend that actually ran recorded on the result.
   machine in this process (default 2 s; ``$ARTHROLAB_AUTO_C_AFTER_S``, ``never`` to stay on it)
   and a C compiler works, it runs on generated C from the next call on (compiled once, 0.6-6 s
   per function, then cached on disk). Analyses that each build new functions (equilibria under
-  a new extra load every time, a new model every sample) stay on the virtual machine. The virtual machine and the generated C evaluate the same
-  operations in the same order: their results are identical to the bit, only the time differs;
+  a new extra load every time, a new model every sample) stay on the virtual machine. The
+  virtual machine and the generated C evaluate the same operations in the same order: their
+  results are identical to the bit, only the time differs;
 * ``"python"``: the reference implementation (numpy and Pinocchio);
 * ``"compiled"``: the compiled functions on the SX virtual machine (raises
   :class:`~linkage.UnsupportedModelError` where the tracer does not cover the model);
@@ -37,7 +38,7 @@ from ..exceptions import SolverNotFoundError, UnsupportedModelError, UsageError
 from .support import unsupported_reason
 
 BACKENDS = ("auto", "python", "compiled", "compiled-c")
-#: environment variable: seconds of virtual-machine time before "auto" moves a model to C
+#: environment variable: seconds of virtual-machine time before "auto" moves an analysis to C
 C_AFTER_ENV = "ARTHROLAB_AUTO_C_AFTER_S"
 #: its default [s]: of the order of a C compilation (0.6-6 s per function), the rule of
 #: renting until the rent equals the price: an analysis that stops right after the switch pays
@@ -71,8 +72,8 @@ _C = Backend("compiled-c", "c")
 
 
 def auto_c_after_s() -> float:
-    """Seconds of analysis time a model spends on the SX virtual machine, in this process,
-    before the "auto" backend runs it as generated C (``inf``: never); from
+    """Seconds of time an analysis of a model spends on the SX virtual machine, in this
+    process, before the "auto" backend runs it as generated C (``inf``: never); from
     ``$ARTHROLAB_AUTO_C_AFTER_S`` (a number >= 0, or ``never``), default
     :data:`DEFAULT_C_AFTER_S`.
 
