@@ -18,8 +18,8 @@ default, the backend that actually ran recorded on the result.
 * ``"compiled"``: the compiled functions on the SX virtual machine (raises
   :class:`~linkage.UnsupportedModelError` where the tracer does not cover the model);
 * ``"compiled-c"``: the compiled functions as generated C in a shared library (built once per
-  model and cached on disk, :mod:`.codegen`); without a C compiler, the SX virtual machine
-  with a message.
+  model and cached on disk, :mod:`.codegen`); without a C compiler, or with one that fails on a
+  one-line test function, the SX virtual machine with a message.
 
 Results record ``backend`` as ``"python"``, ``"compiled-vm"`` or ``"compiled-c"``.
 """
@@ -101,21 +101,34 @@ def _parse_c_after(raw: str | None) -> float:
 
 
 @functools.lru_cache(maxsize=8)
-def _compiler_works(compiler: str) -> bool:
-    """Whether ``compiler`` builds and loads a one-line generated function (once per process and
-    compiler; a failure is warned about once and keeps "auto" on the virtual machine)."""
+def _compiler_failure(compiler: str) -> str | None:
+    """Why ``compiler`` cannot build and load a one-line generated function, or None if it can
+    (tried once per process and compiler)."""
     import casadi as ca
 
     from .codegen import CodegenError, compile_function
     x = ca.SX.sym("x")
     try:
         probe, _, _ = compile_function(ca.Function("arthrolab_probe", [x], [2.0 * x]))
-        ok = float(probe(1.5)) == 3.0
+        value = float(probe(1.5))
     except (CodegenError, OSError, RuntimeError) as exc:
-        warnings.warn(f"auto backend: the C compiler {compiler} failed on a test function ({exc}); "
-                      "the compiled functions stay on the SX virtual machine", BackendWarning, stacklevel=2)
-        return False
-    return ok
+        return " ".join(str(exc).split())
+    return None if value == 3.0 else f"the test function returned {value!r}, not 3.0"
+
+
+#: compilers that "auto" has warned about (once per process each)
+_WARNED_COMPILERS: set[str] = set()
+
+
+def _compiler_works(compiler: str, *, warn_for_auto: bool = False) -> bool:
+    """Whether ``compiler`` works (:func:`_compiler_failure`); with ``warn_for_auto``, a failure is
+    warned about once per process."""
+    failure = _compiler_failure(compiler)
+    if failure is not None and warn_for_auto and compiler not in _WARNED_COMPILERS:
+        _WARNED_COMPILERS.add(compiler)
+        warnings.warn(f"auto backend: the C compiler {compiler} failed on a test function ({failure}); "
+                      "the compiled functions stay on the SX virtual machine", BackendWarning, stacklevel=4)
+    return failure is None
 
 
 def _auto_execution(model: Model, signature: Any) -> Backend:
@@ -126,7 +139,7 @@ def _auto_execution(model: Model, signature: Any) -> Backend:
         return _VM
     from .codegen import find_compiler
     compiler = find_compiler()
-    return _C if compiler is not None and _compiler_works(compiler) else _VM
+    return _C if compiler is not None and _compiler_works(compiler, warn_for_auto=True) else _VM
 
 
 def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = False,
@@ -165,11 +178,16 @@ def resolve_backend(model: Model, requested: str, *, kinematics_only: bool = Fal
         return Backend("python", None, message)
     if requested == "compiled-c":
         from .codegen import find_compiler
-        if find_compiler() is None:
+        compiler = find_compiler()
+        if compiler is None:
             message = "no C compiler found: the compiled functions ran on the SX virtual machine"
-            warnings.warn(message, BackendWarning, stacklevel=stacklevel)
-            return Backend("compiled-vm", "vm", message)
-        return _C
+        elif not _compiler_works(compiler):
+            message = (f"the C compiler {compiler} failed on a test function ({_compiler_failure(compiler)}): "
+                       "the compiled functions ran on the SX virtual machine")
+        else:
+            return _C
+        warnings.warn(message, BackendWarning, stacklevel=stacklevel)
+        return Backend("compiled-vm", "vm", message)
     if requested == "auto":
         return _auto_execution(model, signature)
     return _VM

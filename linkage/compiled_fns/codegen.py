@@ -24,6 +24,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..exceptions import ArthroError
+
 #: Optimisation flags of the generated C (-O1: most of -O2's speed on this straight-line code
 #: for a fraction of its compile time on large functions) ...
 C_FLAGS = ("-O1", "-fPIC", "-shared")
@@ -35,7 +37,7 @@ SMALL_SOURCE = 200_000
 _LOCK = threading.Lock()
 
 
-class CodegenError(RuntimeError):
+class CodegenError(ArthroError, RuntimeError):
     """The C compiler failed on generated code (the message has its output)."""
 
 

@@ -245,7 +245,8 @@ def test_auto_moves_a_model_to_generated_c_once_it_has_used_its_virtual_machine_
 
 
 def test_auto_stays_on_the_virtual_machine_when_the_compiler_fails(tmp_path, monkeypatch):
-    """A compiler that fails on the probe function: "auto" warns once and stays on the VM."""
+    """A compiler that fails on the probe function: "auto" warns once and stays on the VM, and
+    "compiled-c" runs on the VM with the compiler's message."""
     monkeypatch.setenv("ARTHROLAB_CACHE_DIR", str(tmp_path))
     broken = tmp_path / "broken-cc"
     broken.write_text("#!/bin/sh\necho 'this compiler is broken' >&2\nexit 1\n")
@@ -260,6 +261,14 @@ def test_auto_stays_on_the_virtual_machine_when_the_compiler_fails(tmp_path, mon
     assert res.backend == "compiled-vm" and res.converged
     assert any(issubclass(w.category, BackendWarning) and "failed on a test function" in str(w.message)
                for w in caught)
+    # asked for C by name: the VM runs, and the result says why (the compiler's own words)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BackendWarning)
+        asked = lk.close_loops(model, inputs={"A": 1.2}, backend="compiled-c")
+    assert asked.backend == "compiled-vm" and "this compiler is broken" in asked.backend_message
+    np.testing.assert_array_equal(asked.q, res.q)
+    from linkage.compiled_fns.codegen import CodegenError
+    assert issubclass(CodegenError, lk.ArthroError)        # a CLI reports it as one JSON document
 
 
 def test_cli_json_reports_the_backend_and_the_times(capsys):
