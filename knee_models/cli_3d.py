@@ -9,6 +9,7 @@ from typing import Any, Mapping
 from linkage.clitools import (ANIMATION_SUFFIXES, PAGE_SUFFIXES, Progress, add_json_option, add_quiet_option,
                               check_output_path, emit_json, finish_command, finite_float, finite_int, to_jsonable)
 from linkage.compiled_fns.backend import add_backend_option
+from linkage.exceptions import ModelError
 
 from . import knee_3d as k3
 
@@ -116,14 +117,19 @@ def laxity_document(args: argparse.Namespace) -> dict[str, Any]:
     force = args.force
 
     def at(c: Any, load: float) -> float | None:
+        """The curve's displacement at ``load`` [mm]; None for a load the curve did not run (a
+        failed point is NaN, null in the JSON)."""
         try:
             return float(c.at(load))
-        except Exception:        # noqa: BLE001  (a load the curve did not run: null)
+        except ModelError:
             return None
+
+    def negated(x: float | None) -> float | None:
+        return None if x is None else -x
     doc: dict[str, Any] = {
         "setup": args.ligaments, "reading": args.reading, "flexion_deg": [c.flexion_deg for c in drawers],
         "force_N": force, "anterior_mm": [at(c, force) for c in drawers],
-        "posterior_mm": [None if at(c, -force) is None else -float(at(c, -force) or 0.0) for c in drawers],
+        "posterior_mm": [negated(at(c, -force)) for c in drawers],
         "slack_range_mm": [c.slack_range for c in drawers],
         "rotation": [c.as_dict() for c in t.curves if c.test == "rotation"],
         "varus_valgus": [c.as_dict() for c in t.curves if c.test == "varus_valgus"],
