@@ -229,7 +229,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--plot", default=None, help="write the figure (PNG) here")
     p.add_argument("--html", default=None, metavar="FILE",
                    help="write a page of the knee in motion (surfaces, ligaments by tension, contacts)")
-    p.add_argument("--gif", default=None, metavar="FILE", help="write an animation of it (*.gif, or *.mp4 with ffmpeg)")
+    p.add_argument("--gif", default=None, metavar="FILE", help="write an animation of it (*.gif, or *.mp4 with ffmpeg or the video extra)")
     add_backend_option(p)
     add_json_option(p)
     add_quiet_option(p)

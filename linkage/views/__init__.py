@@ -129,7 +129,7 @@ def view(model: Model, states: Any, path: str | Path | None = None, *, gif: str 
     path : str or Path, optional
         Where to write the page (``*.html``); None keeps the page text in the result only.
     gif : str or Path, optional
-        Also write an animation (``*.gif``, or ``*.mp4`` where ffmpeg is installed).
+        Also write an animation (``*.gif``, or ``*.mp4`` with ffmpeg: on the PATH or from the ``video`` extra).
     drawing : Drawing or SupportsDrawing, optional
         The model's own body drawings (body coordinates).
     overlays : sequence of LineOverlay / ArrowOverlay

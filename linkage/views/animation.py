@@ -102,7 +102,7 @@ def write_animation(spec: dict[str, Any], path: str | Path, *, fps: float | None
     ModelError
         Unknown suffix.
     SolverNotFoundError
-        MP4 asked for and no ffmpeg on the PATH.
+        MP4 asked for and no ffmpeg (:func:`find_ffmpeg`).
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -113,9 +113,10 @@ def write_animation(spec: dict[str, Any], path: str | Path, *, fps: float | None
     rate = float(fps if fps is not None else spec.get("fps", 20.0))
     if suffix not in (".gif", ".mp4"):
         raise ModelError(f"animation file {out.name!r}: expected a .gif or .mp4 name")
-    ffmpeg = shutil.which("ffmpeg")
+    ffmpeg = find_ffmpeg() if suffix == ".mp4" else None
     if suffix == ".mp4" and ffmpeg is None:
-        raise SolverNotFoundError(f"writing {out.name}: MP4 needs ffmpeg on the PATH (not found); available: .gif")
+        raise SolverNotFoundError(f"writing {out.name}: MP4 needs ffmpeg, on the PATH or from the 'video' extra "
+                                  "(pip install 'arthrolab[video]': imageio-ffmpeg); neither found; available: .gif")
     dims = int(spec["dims"])
     fig = Figure(figsize=size_in, dpi=dpi)
     canvas: Any = FigureCanvasAgg(fig)
@@ -150,6 +151,22 @@ def write_animation(spec: dict[str, Any], path: str | Path, *, fps: float | None
     else:
         _write_mp4(frames, out, rate, str(ffmpeg))
     return time.perf_counter() - t0
+
+
+def find_ffmpeg() -> str | None:
+    """The ffmpeg executable: ``ffmpeg`` on the PATH, else the one the optional ``imageio-ffmpeg``
+    package ships (the ``video`` extra), else None."""
+    found = shutil.which("ffmpeg")
+    if found is not None:
+        return found
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    try:
+        return str(imageio_ffmpeg.get_ffmpeg_exe())
+    except RuntimeError:                     # installed without a binary for this platform
+        return None
 
 
 def _write_gif(frames: list[NDArray[np.uint8]], out: Path, fps: float) -> None:

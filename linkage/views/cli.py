@@ -84,7 +84,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     from ..cli import _common
     _common(p)
     p.add_argument("--html", required=True, metavar="FILE", help="the page to write (*.html)")
-    p.add_argument("--gif", metavar="FILE", help="also write an animation (*.gif, or *.mp4 with ffmpeg)")
+    p.add_argument("--gif", metavar="FILE", help="also write an animation (*.gif, or *.mp4 with ffmpeg or the video extra)")
     p.add_argument("--sweep", nargs=4, metavar=("JOINT", "START", "STOP", "STEP"),
                    help="sweep an input joint (degrees / deck length units)")
     p.add_argument("--set", action="append", default=[], metavar="JOINT=VALUE[,VALUE...]",

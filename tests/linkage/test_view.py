@@ -5,7 +5,6 @@ tests/test_view_browser.py."""
 from __future__ import annotations
 
 import json
-import shutil
 
 import numpy as np
 import pytest
@@ -236,7 +235,8 @@ def test_bad_input_is_refused_with_a_clear_error(four_bar_sweep, tmp_path):
         lk.view(model, res, tmp_path / "x.html", caption_elements=["spring"])
     with pytest.raises(lk.ModelError, match="expected a .gif or .mp4"):
         lk.view(model, res.q[:3], tmp_path / "x.html", gif=tmp_path / "x.avi")
-    if shutil.which("ffmpeg") is None:
+    from linkage.views.animation import find_ffmpeg
+    if find_ffmpeg() is None:
         with pytest.raises(lk.SolverNotFoundError, match="ffmpeg"):
             lk.view(model, res.q[:3], tmp_path / "x.html", gif=tmp_path / "x.mp4")
     assert not (tmp_path / "x.html").exists() or (tmp_path / "x.html").stat().st_size > 0
@@ -252,6 +252,37 @@ def test_gif_has_one_frame_per_page_frame_and_is_not_blank(four_bar_sweep, tmp_p
         rgb = np.asarray(im.convert("RGB"), dtype=int)
     coloured = np.abs(rgb - rgb[0, 0]).max(axis=2) > 60
     assert coloured.mean() > 0.005
+
+
+def test_mp4_decodes_to_the_frames_of_the_gif(four_bar_sweep, tmp_path):
+    """The MP4 (ffmpeg on the PATH or the 'video' extra's, libx264) decodes, with the same ffmpeg,
+    to one frame per page frame, each within a few grey levels of the same frame of the GIF (two
+    lossy encodings of the same drawings: 128-colour palette, yuv420p)."""
+    import subprocess
+    from PIL import Image
+    from linkage.views.animation import find_ffmpeg
+    ffmpeg = find_ffmpeg()
+    if ffmpeg is None:
+        pytest.skip("no ffmpeg: neither on the PATH nor from imageio-ffmpeg (the 'video' extra)")
+    model, _, res = four_bar_sweep
+    qs = res.q[::30]
+    out = lk.view(model, qs, tmp_path / "fb.html", gif=tmp_path / "fb.mp4")
+    lk.view(model, qs, tmp_path / "fb2.html", gif=tmp_path / "fb.gif")
+    with Image.open(tmp_path / "fb.gif") as im:
+        w, h = im.size
+        gif = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            gif.append(np.asarray(im.convert("RGB"), dtype=float)[: h - h % 2, : w - w % 2])
+    proc = subprocess.run([ffmpeg, "-loglevel", "error", "-i", str(tmp_path / "fb.mp4"), "-f", "rawvideo",
+                           "-pix_fmt", "rgb24", "-"], capture_output=True, check=True)
+    h2, w2 = gif[0].shape[:2]
+    mp4 = np.frombuffer(proc.stdout, dtype=np.uint8).reshape(-1, h2, w2, 3).astype(float)
+    assert mp4.shape[0] == out.frames == len(qs) == len(gif)
+    differences = [float(np.mean(np.abs(m - g))) for m, g in zip(mp4, gif)]
+    assert max(differences) < 6.0, differences
+    # and the frames differ from one another as the linkage moves (not one frame repeated)
+    assert float(np.mean(np.abs(mp4[0] - mp4[len(qs) // 2]))) > 0.5
 
 
 def test_cli_view_writes_the_page_and_prints_one_json_document(tmp_path, capsys):
