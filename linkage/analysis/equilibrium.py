@@ -227,13 +227,16 @@ class _CompiledTerms:
 
     def __init__(self, model: Model, names: list[str], data: Data, execution: str, costs: Any,
                  elements: Sequence[Any] | None) -> None:
-        from ..compiled_fns.functions import equilibrium_terms
+        from ..compiled_fns.functions import equilibrium_terms, load_magnitudes
         from ..compiled_fns.runtime import bound
         self.fn = bound(data, *equilibrium_terms(names, elements), execution=execution, costs=costs)
+        self.fn.args[1][:] = load_magnitudes(elements)[2]     # (the function serves every magnitude)
         self.python = _PythonTerms(model, names, data, elements)
 
     def __call__(self, q: FloatArray) -> _State:
-        out = self.fn(q)
+        self.fn.args[0][:] = q
+        self.fn.run()
+        out = self.fn.out
         if not out[5][0] <= 1e-8:
             return self.python(q)
         return _State(q, out[0].copy(), float(out[1][0]), out[2].copy(), out[3].copy(), out[4].copy(),
@@ -342,8 +345,9 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     extra = elements_reason(elements) if elements is not None else None
     key_of_elements = None
     if elements is not None and extra is None:
+        from ..compiled_fns.functions import load_magnitudes
         try:
-            key_of_elements = elements_key(elements)
+            key_of_elements = elements_key(load_magnitudes(elements)[0])    # (as the function is keyed)
         except UnsupportedModelError as exc:
             extra = str(exc)
     signature = ("equilibrium", tuple(names), key_of_elements)

@@ -57,17 +57,46 @@ def joint_rows(cm: CompiledModel, names: tuple[str, ...]) -> SX:
     return hit
 
 
-def static_loads(cm: CompiledModel, elements: Sequence[Any] | None = None) -> dict[str, SX]:
+def static_loads(cm: CompiledModel, elements: Sequence[Any] | None = None,
+                 magnitudes: tuple[SX, Sequence[int]] | None = None) -> dict[str, SX]:
     """Loads with gravity at rest and t = 0 (what the equilibrium analyses use) of the linkage's
-    elements or of ``elements``."""
-    key = ("static_loads", elements_key(elements))
+    elements or of ``elements``; ``magnitudes``: (symbol vector, positions in ``elements``) of the
+    point forces and body torques whose magnitude is an input (:func:`load_magnitudes`)."""
+    key = ("static_loads", elements_key(elements), None if magnitudes is None else tuple(magnitudes[1]))
     hit = cm.memo.get(key)
     if hit is None:
         tr = cm.tracer
-        out = tr.loads(SX(0.0), gravity=True, elements=elements)
+        by_position = None if magnitudes is None else {k: magnitudes[0][i] for i, k in enumerate(magnitudes[1])}
+        out = tr.loads(SX(0.0), gravity=True, elements=elements, magnitudes=by_position)
         zero_v = SX.zeros(tr.nv)
         hit = cm.memo[key] = {k: ca.substitute(e, tr.v, zero_v) for k, e in out.items()}
     return hit
+
+
+def load_magnitudes(elements: Sequence[Any] | None) -> tuple[tuple[Any, ...] | None, tuple[int, ...], tuple[float, ...]]:
+    """The point forces and body torques of ``elements`` with their magnitudes taken out: (the
+    elements with those magnitudes set to 1, their positions, their magnitudes [N | N m]). One
+    compiled function then serves every value of the loads (a drawer curve, a load sweep)."""
+    from dataclasses import replace
+
+    from ..forces import BodyTorque, PointForce
+    if elements is None:
+        return None, (), ()
+    unit: list[Any] = []
+    positions: list[int] = []
+    values: list[float] = []
+    for k, e in enumerate(elements):
+        if isinstance(e, PointForce):
+            positions.append(k)
+            values.append(float(e.magnitude_N))
+            unit.append(replace(e, magnitude_N=1.0))
+        elif isinstance(e, BodyTorque):
+            positions.append(k)
+            values.append(float(e.magnitude_Nm))
+            unit.append(replace(e, magnitude_Nm=1.0))
+        else:
+            unit.append(e)
+    return tuple(unit), tuple(positions), tuple(values)
 
 
 def drift_of(tr: Tracer, e: SX) -> SX:
@@ -703,19 +732,23 @@ def newmark_finish(mode: Mode) -> tuple[Hashable, Builder]:
 
 # ---------------------------------------------------------------------- equilibrium, modes
 def equilibrium_terms(names: Sequence[str], elements: Sequence[Any] | None = None) -> tuple[Hashable, Builder]:
-    """(q) -> Q (nv,) [N | N m] (elements and gravity, at rest, t = 0), V [J], Phi_q (all engaged
+    """(q, m) -> Q (nv,) [N | N m] (elements and gravity, at rest, t = 0), V [J], Phi_q (all engaged
     rows), D (rows of the held inputs ``names``), H = -dG/dq (nv, nv) with G = Q + Phi_q^T lambda +
     D^T tau at the least-squares multipliers (independent rows), the multipliers' solve
     residual, and the tension T [N] and length L [m] of every two-point element (in the order of
     the elements): what one Newton iteration of the spring-restrained equilibrium needs, and
-    the element states of its result."""
+    the element states of its result. ``m``: the magnitudes [N | N m] of the point forces and
+    body torques of ``elements``, in their order (:func:`load_magnitudes`; empty for the
+    linkage's own elements): the function is keyed by the elements with unit magnitudes."""
     key_names = tuple(names)
+    unit, positions, _ = load_magnitudes(elements)
 
     def build(cm: CompiledModel) -> ca.Function:
         import numpy as np
         tr = cm.tracer
         model = tr.model
-        loads = static_loads(cm, elements)
+        m = SX.sym("m", len(positions))
+        loads = static_loads(cm, unit, (m, positions) if positions else None)
         Phi = closure_rows(cm, ())
         x = joint_rows(cm, key_names)
         J, D = tr.at0([tr.jac(Phi), tr.jac(x)])
@@ -732,15 +765,15 @@ def equilibrium_terms(names: Sequence[str], elements: Sequence[Any] | None = Non
         lam = SX.sym("lam", len(sel))
         tau = SX.sym("tau", x.numel())
         G = Q + ca.mtimes(J[sel, :].T, lam) + ca.mtimes(D.T, tau)
-        G_of_q = ca.Function("G", [tr.q, lam, tau], [G])
+        G_of_q = ca.Function("G", [tr.q, lam, tau, m], [G])
         e = SX.sym("e", tr.nv)
-        G_e = G_of_q(tr.integrate(tr.q, e), mult[:len(sel)], mult[len(sel):])
+        G_e = G_of_q(tr.integrate(tr.q, e), mult[:len(sel)], mult[len(sel):], m)
         H = -ca.substitute(ca.jacobian(G_e, e), e, SX.zeros(tr.nv))
         T_tp, L_tp = loads["T"], loads["L"]
-        return ca.Function("equilibrium_terms", [tr.q],
+        return ca.Function("equilibrium_terms", [tr.q, m],
                            [ca.densify(t) for t in (Q, loads["V"], J, D, H, res, T_tp, L_tp)],
-                           ["q"], ["Q", "V", "J_mat", "D_mat", "H_mat", "solve_res", "T", "L"])
-    return ("equilibrium_terms", key_names, elements_key(elements)), build
+                           ["q", "m"], ["Q", "V", "J_mat", "D_mat", "H_mat", "solve_res", "T", "L"])
+    return ("equilibrium_terms", key_names, elements_key(unit)), build
 
 
 def mass_matrix() -> tuple[Hashable, Builder]:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -509,11 +509,13 @@ class Tracer:
         return []
 
     # ------------------------------------------------------------------ loads
-    def loads(self, t: SX | None = None, *, gravity: bool, elements: Sequence[Any] | None = None
-              ) -> dict[str, SX]:
+    def loads(self, t: SX | None = None, *, gravity: bool, elements: Sequence[Any] | None = None,
+              magnitudes: Mapping[int, SX] | None = None) -> dict[str, SX]:
         """Generalised applied force Q (nv,) [N | N m], potential energy V [J], and the tension T
         and length L of every two-point element (in the order of the linkage's elements), at
-        q (velocity symbol v, time t). All at d = 0 (functions of q, v, t)."""
+        q (velocity symbol v, time t). All at d = 0 (functions of q, v, t). ``magnitudes``: for the
+        point forces and body torques at those positions of the element list, a symbol that
+        stands for the element's magnitude [N | N m] (so that one function serves every value)."""
         t = self.t if t is None else t
         model = self.model
         elems = model.linkage.elements if elements is None else elements
@@ -577,17 +579,19 @@ class Tracer:
             V = V + E
             T_out.append(T)
             L_out.append(Lz)
+        magnitude_of: Mapping[int, Any] = magnitudes or {}
         di = 0
-        for e in elems:
+        for k_e, e in enumerate(elems):
             if isinstance(e, PointForce):
                 p = self.point(e.point)
+                mag = magnitude_of.get(k_e, e.magnitude_N)
                 if e.direction is not None:
                     u = _unit(e.direction)
-                    V = V - e.magnitude_N * ca.dot(u, self.at0([p])[0])
+                    V = V - mag * ca.dot(u, self.at0([p])[0])
                 else:
                     u = dirs0[di]
                     di += 1
-                work = work + e.magnitude_N * ca.dot(u, p)
+                work = work + mag * ca.dot(u, p)
             elif isinstance(e, BodyTorque):
                 if e.axis is not None:
                     u = _unit(e.axis)
@@ -596,7 +600,7 @@ class Tracer:
                     di += 1
                 R = self.frame_pose(model.body_frames[e.body])[0]
                 R0 = self.at0([R])[0]
-                work = work + e.magnitude_Nm * ca.dot(u, vee_skew(ca.mtimes(R, R0.T)))
+                work = work + magnitude_of.get(k_e, e.magnitude_Nm) * ca.dot(u, vee_skew(ca.mtimes(R, R0.T)))
             elif isinstance(e, TimeForce):
                 p = self.point(e.point)
                 if e.frame == "body":

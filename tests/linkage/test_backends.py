@@ -363,3 +363,22 @@ def test_equilibrium_element_states_come_from_the_compiled_outputs_as_evaluate_l
     res = lk.equilibrium(model, inputs={"A": 0.9}, elements=with_joint_spring, backend="compiled").raise_if_failed()
     assert res.backend == "compiled-vm" and len(calls) == 1            # the final states only
     _element_states_match(res, model, with_joint_spring)
+
+
+def test_one_compiled_equilibrium_serves_every_magnitude_of_an_extra_load():
+    """Equilibria under an extra point force of different magnitudes (a drawer curve): the first
+    builds the compiled function, the others reuse it (the magnitude is an input), and each
+    agrees with the Python backend."""
+    model = _flexible_knee()
+    direction = (1.0, 0.0, 0.0)
+    point = model.linkage.points[-1].name
+    results = []
+    for force in (0.0, 5.0, 12.5):
+        extra = (*model.linkage.elements, lk.PointForce("drawer", point, force, direction=direction))
+        compiled = lk.equilibrium(model, elements=extra, backend="compiled").raise_if_failed()
+        python = lk.equilibrium(model, elements=extra, backend="python").raise_if_failed()
+        assert _rel(compiled.q, python.q) < 1e-10 and abs(compiled.potential - python.potential) < 1e-9
+        results.append(compiled)
+    assert results[0].build_time_s > 0.0
+    assert results[1].build_time_s == results[2].build_time_s == 0.0
+    assert _rel(results[1].q, results[2].q) > 1e-6          # the loads did act
