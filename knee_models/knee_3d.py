@@ -757,16 +757,29 @@ def moment_load(knee: Knee3D, kind: str, magnitude_Nm: float, name: str | None =
     return lk.JointForce(name or kind, joint, (sign * float(magnitude_Nm),))
 
 
-def _variant(knee: Knee3D, *, loads: Sequence[Any] = (), gravity: bool = True,
-             released: Sequence[str] = ()) -> lk.Model:
+def _variant(knee: Knee3D, *, gravity: bool = True, released: Sequence[str] = ()) -> lk.Model:
+    """The knee with gravity on or off and the ``released`` contacts removed (the same variant
+    compiles to an identical model, whose compiled functions are then shared)."""
     b = lk.LinkageBuilder.from_linkage(knee.linkage)
-    for e in loads:
-        b.add_element(e)
     if not gravity:
         b.set_gravity((0.0, 0.0, 0.0))
     for name in released:
         b.remove_higher_pair(name)
     return lk.compile_linkage(b.build())
+
+
+def _check_loads(model: lk.Model, loads: Sequence[Any]) -> None:
+    """The checks a builder makes of added elements: each load valid, on points and bodies of
+    the knee, and named apart from the knee's own elements.
+
+    Raises
+    ------
+    linkage.ModelError
+        A bad load, named."""
+    b = lk.LinkageBuilder.from_linkage(model.linkage)
+    for e in loads:
+        b.add_element(e)
+    b.build()
 
 
 def _carry(q: FloatArray, src: lk.Model, dst: lk.Model) -> FloatArray:
@@ -817,15 +830,21 @@ def static_equilibrium(knee: Knee3D, *, flexion_deg: float | None = None, loads:
     base = knee.model
     q_start = knee.q_full_extension if q0 is None else base.check_configuration(q0, "q0")
     held = None if flexion_deg is None else {_flexion_joint(knee): math.radians(float(flexion_deg))}
+    if loads:
+        _check_loads(base, loads)
     released: list[str] = []
     q_full = q_start
     result = None
     forces: dict[str, float] = {}
     message = ""
     for _ in range(2 * len(CONDYLES) + 1):
-        model = _variant(knee, loads=loads, gravity=gravity, released=released)
+        model = _variant(knee, gravity=gravity, released=released)
+        # the loads join the model's own elements per call: one compiled equilibrium then serves
+        # every magnitude of them (a laxity curve), where a model with the loads built in would
+        # compile anew for each
+        elements = (*model.linkage.elements, *loads) if loads else None
         try:
-            eq = lk.equilibrium(model, _carry(q_full, base, model), held, options)
+            eq = lk.equilibrium(model, _carry(q_full, base, model), held, options, elements=elements)
         except lk.SurfaceDomainError as exc:
             return _failed_static(knee, q_full, flexion_deg, released, f"a contact left its surface: {exc}")
         result = (eq, model)
@@ -833,7 +852,7 @@ def static_equilibrium(knee: Knee3D, *, flexion_deg: float | None = None, loads:
             message = f"equilibrium with {released or 'both contacts'} closed: {eq.message}"
             break
         q_full = _carry(eq.q, model, base)
-        st = lk.static_forces(model, eq.q, list(held or {}))
+        st = lk.static_forces(model, eq.q, list(held or {}), elements=elements)
         forces = {n: float(c.normal) for n, c in st.contacts.items()}
         tol = 1e-6 * max(1.0, max((abs(v) for v in forces.values()), default=1.0))
         tensile = [n for n, f in forces.items() if f < -tol] if unilateral else []
@@ -850,12 +869,13 @@ def static_equilibrium(knee: Knee3D, *, flexion_deg: float | None = None, loads:
         message = "the open / closed contact set did not settle"
     assert result is not None
     eq, model = result
-    final = lk.static_forces(model, eq.q, list(held or {})) if eq.converged else None
+    elements = (*model.linkage.elements, *loads) if loads else None
+    final = lk.static_forces(model, eq.q, list(held or {}), elements=elements) if eq.converged else None
     gaps = lk.contact_gaps(base, q_full)
     status = eq.status if (eq.converged and not message.startswith("the open")) else (
         eq.status if not eq.converged else lk.SolverStatus.MAX_ITER)
     contact = {n: (forces.get(n, 0.0) if n not in released else 0.0) for n in CONDYLES}
-    lig = ligament_group_forces(knee, lk.evaluate_loads(model, eq.q, wrenches=False).elements)
+    lig = ligament_group_forces(knee, lk.evaluate_loads(model, eq.q, elements=elements, wrenches=False).elements)
     return Knee3DStatic(q_full, status, eq.iterations, float(eq.residual),
                         float(final.body_residual) if final is not None else math.inf, eq.stability, knee.jcs(q_full), contact,
                         tuple(released), {n: (max(0.0, gaps[n]) if n in released else 0.0) for n in CONDYLES}, lig,
