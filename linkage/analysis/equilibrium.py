@@ -227,10 +227,10 @@ class _CompiledTerms:
 
     def __init__(self, model: Model, names: list[str], data: Data, execution: str, costs: Any,
                  elements: Sequence[Any] | None) -> None:
-        from ..compiled_fns.functions import equilibrium_terms, load_magnitudes
+        from ..compiled_fns.functions import equilibrium_terms, load_inputs
         from ..compiled_fns.runtime import bound
         self.fn = bound(data, *equilibrium_terms(names, elements), execution=execution, costs=costs)
-        self.fn.args[1][:] = load_magnitudes(elements)[2]     # (the function serves every magnitude)
+        self.fn.args[1][:] = load_inputs(elements)[2]          # (the function serves every load value)
         self.python = _PythonTerms(model, names, data, elements)
 
     def __call__(self, q: FloatArray) -> _State:
@@ -345,9 +345,9 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     extra = elements_reason(elements) if elements is not None else None
     key_of_elements = None
     if elements is not None and extra is None:
-        from ..compiled_fns.functions import load_magnitudes
+        from ..compiled_fns.functions import load_inputs
         try:
-            key_of_elements = elements_key(load_magnitudes(elements)[0])    # (as the function is keyed)
+            key_of_elements = elements_key(load_inputs(elements)[0])    # (as the function is keyed)
         except UnsupportedModelError as exc:
             extra = str(exc)
     signature = ("equilibrium", tuple(names), key_of_elements)

@@ -58,45 +58,66 @@ def joint_rows(cm: CompiledModel, names: tuple[str, ...]) -> SX:
 
 
 def static_loads(cm: CompiledModel, elements: Sequence[Any] | None = None,
-                 magnitudes: tuple[SX, Sequence[int]] | None = None) -> dict[str, SX]:
+                 load_inputs: tuple[SX, tuple[tuple[int, int], ...]] | None = None) -> dict[str, SX]:
     """Loads with gravity at rest and t = 0 (what the equilibrium analyses use) of the linkage's
-    elements or of ``elements``; ``magnitudes``: (symbol vector, positions in ``elements``) of the
-    point forces and body torques whose magnitude is an input (:func:`load_magnitudes`)."""
-    key = ("static_loads", elements_key(elements), None if magnitudes is None else tuple(magnitudes[1]))
+    elements or of ``elements``; ``load_inputs``: (symbol vector, (position in ``elements``,
+    size) of each point force and body torque that is an input, :func:`load_inputs`)."""
+    key = ("static_loads", elements_key(elements), None if load_inputs is None else load_inputs[1])
     hit = cm.memo.get(key)
     if hit is None:
         tr = cm.tracer
-        by_position = None if magnitudes is None else {k: magnitudes[0][i] for i, k in enumerate(magnitudes[1])}
-        out = tr.loads(SX(0.0), gravity=True, elements=elements, magnitudes=by_position)
+        given = None
+        if load_inputs is not None:
+            symbols, layout = load_inputs
+            given, offset = {}, 0
+            for position, size in layout:
+                given[position] = symbols[offset] if size == 1 else symbols[offset:offset + size]
+                offset += size
+        out = tr.loads(SX(0.0), gravity=True, elements=elements, magnitudes=given)
         zero_v = SX.zeros(tr.nv)
         hit = cm.memo[key] = {k: ca.substitute(e, tr.v, zero_v) for k, e in out.items()}
     return hit
 
 
-def load_magnitudes(elements: Sequence[Any] | None) -> tuple[tuple[Any, ...] | None, tuple[int, ...], tuple[float, ...]]:
-    """The point forces and body torques of ``elements`` with their magnitudes taken out: (the
-    elements with those magnitudes set to 1, their positions, their magnitudes [N | N m]). One
-    compiled function then serves every value of the loads (a drawer curve, a load sweep)."""
+def load_inputs(elements: Sequence[Any] | None
+                ) -> tuple[tuple[Any, ...] | None, tuple[tuple[int, int], ...], tuple[float, ...]]:
+    """The point forces and body torques of ``elements`` as inputs of a compiled function: (the
+    elements with those loads made unit and along x, the (position, size) of each, the input
+    values). A load of fixed direction or axis is its vector [N | N m] (3 values); one along a
+    line of points its magnitude (1 value). One function then serves every value of the loads:
+    a drawer curve, its directions at every flexion, a load sweep."""
     from dataclasses import replace
+
+    import numpy as np
 
     from ..forces import BodyTorque, PointForce
     if elements is None:
         return None, (), ()
     unit: list[Any] = []
-    positions: list[int] = []
+    layout: list[tuple[int, int]] = []
     values: list[float] = []
     for k, e in enumerate(elements):
-        if isinstance(e, PointForce):
-            positions.append(k)
+        if isinstance(e, PointForce) and e.direction is not None:
+            d = np.asarray(e.direction, dtype=float)
+            layout.append((k, 3))
+            values.extend((float(e.magnitude_N) * d / np.linalg.norm(d)).tolist())
+            unit.append(replace(e, magnitude_N=1.0, direction=(1.0, 0.0, 0.0)))
+        elif isinstance(e, BodyTorque) and e.axis is not None:
+            d = np.asarray(e.axis, dtype=float)
+            layout.append((k, 3))
+            values.extend((float(e.magnitude_Nm) * d / np.linalg.norm(d)).tolist())
+            unit.append(replace(e, magnitude_Nm=1.0, axis=(1.0, 0.0, 0.0)))
+        elif isinstance(e, PointForce):
+            layout.append((k, 1))
             values.append(float(e.magnitude_N))
             unit.append(replace(e, magnitude_N=1.0))
         elif isinstance(e, BodyTorque):
-            positions.append(k)
+            layout.append((k, 1))
             values.append(float(e.magnitude_Nm))
             unit.append(replace(e, magnitude_Nm=1.0))
         else:
             unit.append(e)
-    return tuple(unit), tuple(positions), tuple(values)
+    return tuple(unit), tuple(layout), tuple(values)
 
 
 def drift_of(tr: Tracer, e: SX) -> SX:
@@ -737,18 +758,18 @@ def equilibrium_terms(names: Sequence[str], elements: Sequence[Any] | None = Non
     D^T tau at the least-squares multipliers (independent rows), the multipliers' solve
     residual, and the tension T [N] and length L [m] of every two-point element (in the order of
     the elements): what one Newton iteration of the spring-restrained equilibrium needs, and
-    the element states of its result. ``m``: the magnitudes [N | N m] of the point forces and
-    body torques of ``elements``, in their order (:func:`load_magnitudes`; empty for the
-    linkage's own elements): the function is keyed by the elements with unit magnitudes."""
+    the element states of its result. ``m``: the point forces and body torques of ``elements``,
+    in their order (:func:`load_inputs`; empty for the linkage's own elements): the function is
+    keyed by the elements with those loads made unit."""
     key_names = tuple(names)
-    unit, positions, _ = load_magnitudes(elements)
+    unit, layout, _ = load_inputs(elements)
 
     def build(cm: CompiledModel) -> ca.Function:
         import numpy as np
         tr = cm.tracer
         model = tr.model
-        m = SX.sym("m", len(positions))
-        loads = static_loads(cm, unit, (m, positions) if positions else None)
+        m = SX.sym("m", sum(size for _, size in layout))
+        loads = static_loads(cm, unit, (m, layout) if layout else None)
         Phi = closure_rows(cm, ())
         x = joint_rows(cm, key_names)
         J, D = tr.at0([tr.jac(Phi), tr.jac(x)])

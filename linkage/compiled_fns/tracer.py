@@ -514,8 +514,10 @@ class Tracer:
         """Generalised applied force Q (nv,) [N | N m], potential energy V [J], and the tension T
         and length L of every two-point element (in the order of the linkage's elements), at
         q (velocity symbol v, time t). All at d = 0 (functions of q, v, t). ``magnitudes``: for the
-        point forces and body torques at those positions of the element list, a symbol that
-        stands for the element's magnitude [N | N m] (so that one function serves every value)."""
+        point forces and body torques at those positions of the element list, symbols that stand
+        for the load (so that one function serves every value): a 3-vector, the force [N] or
+        torque [N m] itself, for a load of fixed direction or axis; a scalar, its magnitude, for
+        one along a line of points."""
         t = self.t if t is None else t
         model = self.model
         elems = model.linkage.elements if elements is None else elements
@@ -579,28 +581,27 @@ class Tracer:
             V = V + E
             T_out.append(T)
             L_out.append(Lz)
-        magnitude_of: Mapping[int, Any] = magnitudes or {}
+        given: Mapping[int, Any] = magnitudes or {}
         di = 0
         for k_e, e in enumerate(elems):
             if isinstance(e, PointForce):
                 p = self.point(e.point)
-                mag = magnitude_of.get(k_e, e.magnitude_N)
                 if e.direction is not None:
-                    u = _unit(e.direction)
-                    V = V - mag * ca.dot(u, self.at0([p])[0])
+                    F = given[k_e] if k_e in given else e.magnitude_N * _unit(e.direction)
+                    V = V - ca.dot(F, self.at0([p])[0])
                 else:
-                    u = dirs0[di]
+                    F = given.get(k_e, e.magnitude_N) * dirs0[di]
                     di += 1
-                work = work + mag * ca.dot(u, p)
+                work = work + ca.dot(F, p)
             elif isinstance(e, BodyTorque):
                 if e.axis is not None:
-                    u = _unit(e.axis)
+                    M = given[k_e] if k_e in given else e.magnitude_Nm * _unit(e.axis)
                 else:
-                    u = dirs0[di]
+                    M = given.get(k_e, e.magnitude_Nm) * dirs0[di]
                     di += 1
                 R = self.frame_pose(model.body_frames[e.body])[0]
                 R0 = self.at0([R])[0]
-                work = work + magnitude_of.get(k_e, e.magnitude_Nm) * ca.dot(u, vee_skew(ca.mtimes(R, R0.T)))
+                work = work + ca.dot(M, vee_skew(ca.mtimes(R, R0.T)))
             elif isinstance(e, TimeForce):
                 p = self.point(e.point)
                 if e.frame == "body":

@@ -365,15 +365,14 @@ def test_equilibrium_element_states_come_from_the_compiled_outputs_as_evaluate_l
     _element_states_match(res, model, with_joint_spring)
 
 
-def test_one_compiled_equilibrium_serves_every_magnitude_of_an_extra_load():
-    """Equilibria under an extra point force of different magnitudes (a drawer curve): the first
-    builds the compiled function, the others reuse it (the magnitude is an input), and each
-    agrees with the Python backend."""
+def test_one_compiled_equilibrium_serves_every_value_of_an_extra_load():
+    """Equilibria under an extra point force of different magnitudes and directions (a drawer
+    curve, its direction at each flexion): the first builds the compiled function, the others
+    reuse it (the force vector is an input), and each agrees with the Python backend."""
     model = _flexible_knee()
-    direction = (1.0, 0.0, 0.0)
     point = model.linkage.points[-1].name
     results = []
-    for force in (0.0, 5.0, 12.5):
+    for force, direction in ((0.0, (1.0, 0.0, 0.0)), (5.0, (1.0, 0.0, 0.0)), (12.5, (0.6, -0.8, 0.0))):
         extra = (*model.linkage.elements, lk.PointForce("drawer", point, force, direction=direction))
         compiled = lk.equilibrium(model, elements=extra, backend="compiled").raise_if_failed()
         python = lk.equilibrium(model, elements=extra, backend="python").raise_if_failed()
