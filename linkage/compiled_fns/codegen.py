@@ -28,11 +28,14 @@ from ..exceptions import ArthroError
 
 #: Optimisation flags of the generated C (-O1: most of -O2's speed on this straight-line code
 #: for a fraction of its compile time on large functions) ...
-C_FLAGS = ("-O1", "-fPIC", "-shared")
+#: -ffp-contract=off: no fused multiply-adds, so that the C evaluates every operation as the SX
+#: virtual machine does and the two give the same bits on every platform (x86-64 has no FMA
+#: without -march; aarch64 compilers would fuse by default)
+C_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
 #: ... and of sources up to SMALL_SOURCE characters, where -O2 costs little compile time (the
 #: 14-link knee's closure solve, 185k characters: 1.0 -> 1.6 s to compile, 17 -> 14.5 us a call;
 #: a 318k-character mde step of the three-body knee: 4.0 -> 7.5 s, so large sources keep -O1).
-C_FLAGS_SMALL = ("-O2", "-fPIC", "-shared")
+C_FLAGS_SMALL = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 SMALL_SOURCE = 200_000
 _LOCK = threading.Lock()
 

@@ -381,3 +381,21 @@ def test_one_compiled_equilibrium_serves_every_value_of_an_extra_load():
     assert results[0].build_time_s > 0.0
     assert results[1].build_time_s == results[2].build_time_s == 0.0
     assert _rel(results[1].q, results[2].q) > 1e-6          # the loads did act
+
+
+@pytest.mark.parametrize("method,integrator", [("ede", "rk4"), ("mde", "rk4"), ("newmark", "rk4")])
+def test_generated_c_gives_the_virtual_machines_numbers_to_the_bit(method, integrator, loaded_four_bar,
+                                                                   tmp_path, monkeypatch):
+    """The same operations in the same order (no fused multiply-adds, codegen.C_FLAGS): a
+    simulation on generated C equals the one on the SX virtual machine to the bit, so that
+    "auto" moving to C changes only the time."""
+    if find_compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    monkeypatch.setenv("ARTHROLAB_CACHE_DIR", str(tmp_path))
+    model, q0 = loaded_four_bar
+    opts = lk.SimulationOptions(method=method, integrator=integrator)
+    vm = lk.simulate(model, q0, None, 0.2, 2e-3, opts, backend="compiled")
+    c = lk.simulate(model, q0, None, 0.2, 2e-3, opts, backend="compiled-c")
+    assert vm.converged and c.converged and c.backend == "compiled-c"
+    np.testing.assert_array_equal(c.q, vm.q)
+    np.testing.assert_array_equal(c.v, vm.v)
