@@ -276,6 +276,19 @@ def _final_loads(model: Model, state: _State, elements: Sequence[Any] | None, da
     return state.V, tuple(states)
 
 
+def _compiled_terms(model: Model, names: list[str], data: Data, execution: str, costs: Any,
+                    elements: Sequence[Any] | None) -> _CompiledTerms:
+    """The :class:`_CompiledTerms` of the linkage's own elements, kept in the Data (a loop of
+    equilibria makes it once); with ``elements``, a new one (its loads are its inputs)."""
+    if elements is not None:
+        return _CompiledTerms(model, names, data, execution, costs, elements)
+    key = ("equilibrium terms", tuple(names), execution)
+    hit: _CompiledTerms | None = data.buffers.get(key)
+    if hit is None:
+        hit = data.buffers[key] = _CompiledTerms(model, names, data, execution, costs, elements)
+    return hit
+
+
 def _closer(model: Model, names: list[str], targets: FloatArray, opts: ClosureOptions, data: Data,
             execution: str | None, costs: Any) -> Any:
     """q -> (closed q, converged) with the inputs held (the Newton of :func:`close_loops`, without
@@ -304,7 +317,9 @@ def _basis(model: Model, J: FloatArray, D: FloatArray, col_s: FloatArray | None 
     As = (np.concatenate([J, D]) if D.shape[0] else J) * col_s
     if As.shape[0]:
         sv, Vt = _svd_vt(As)
-        rank = int(np.count_nonzero(sv > 1e-9 * max(1.0, float(sv[0])))) if sv.size else 0
+        values = sv.tolist()            # (a handful: cheaper in Python than a numpy reduction)
+        cut = 1e-9 * max(1.0, values[0]) if values else 0.0
+        rank = sum(1 for s in values if s > cut)
         Ns = Vt[rank:].T
     else:
         Ns = np.eye(model.nv)
@@ -365,7 +380,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
         return EquilibriumResult(start.q, start.status, 0, np.inf, np.zeros((0, 0)), np.zeros((model.nv, 0)),
                                  np.zeros(0), "unknown", np.nan, (), f"initial closure failed: {start.message}", model,
                                  be.name, costs.total_s, time.perf_counter() - t_start - costs.total_s, be.message)
-    terms: _PythonTerms | _CompiledTerms = (_CompiledTerms(model, names, data, be.execution, costs, elements)
+    terms: _PythonTerms | _CompiledTerms = (_compiled_terms(model, names, data, be.execution, costs, elements)
                                             if be.execution is not None else _PythonTerms(model, names, data, elements))
     q = q_closed
     col_s = column_scale(model)
