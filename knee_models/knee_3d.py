@@ -768,20 +768,6 @@ def _variant(knee: Knee3D, *, gravity: bool = True, released: Sequence[str] = ()
     return lk.compile_linkage(b.build())
 
 
-def _check_loads(model: lk.Model, loads: Sequence[Any]) -> None:
-    """The checks a builder makes of added elements: each load valid, on points and bodies of
-    the knee, and named apart from the knee's own elements.
-
-    Raises
-    ------
-    linkage.ModelError
-        A bad load, named."""
-    b = lk.LinkageBuilder.from_linkage(model.linkage)
-    for e in loads:
-        b.add_element(e)
-    b.build()
-
-
 def _carry(q: FloatArray, src: lk.Model, dst: lk.Model) -> FloatArray:
     """Configuration of ``dst`` with the tree coordinates of ``q`` (of ``src``, same chain) and the
     contact parameters of the pairs both models have."""
@@ -830,8 +816,6 @@ def static_equilibrium(knee: Knee3D, *, flexion_deg: float | None = None, loads:
     base = knee.model
     q_start = knee.q_full_extension if q0 is None else base.check_configuration(q0, "q0")
     held = None if flexion_deg is None else {_flexion_joint(knee): math.radians(float(flexion_deg))}
-    if loads:
-        _check_loads(base, loads)
     released: list[str] = []
     q_full = q_start
     result = None

@@ -41,7 +41,22 @@ class _TwoPointPlan:
 
 def build_loads_plan(model: Model, elems: Sequence[Any]) -> _LoadsPlan:
     """Point, frame and law lookups of ``elems`` (for the linkage's own elements this is built
-    once by :func:`linkage.compile_linkage`)."""
+    once by :func:`linkage.compile_linkage`).
+
+    Raises
+    ------
+    ModelError
+        Two elements of one name (their states would overwrite each other in every output), or
+        an element on a point the model does not have (both named)."""
+    seen: set[str | None] = set()
+    for e in elems:
+        name = getattr(e, "name", None)
+        if name is not None and name in seen:
+            raise ModelError(f"two elements are named {name!r}; element names must be unique")
+        seen.add(name)
+        for n in _points_of(e):
+            if n not in model.point_frames:
+                raise ModelError(f"element {name!r}: unknown point {n!r}; known: {sorted(model.point_frames)}")
     needed = sorted({n for e in elems for n in _points_of(e)})
     body_names = sorted({e.body for e in elems if isinstance(e, (BodyTorque, TimeTorque))})
     frames = model.tree.frame_plan([model.frame_of_point(n) for n in needed] + [model.body_frames[b] for b in body_names])

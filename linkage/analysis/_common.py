@@ -1,7 +1,7 @@
 """Shared plumbing for the analyses: input (driver) rows and stacked systems."""
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,6 +31,18 @@ def normalise_inputs(model: Model, inputs: Mapping[str, Any] | None) -> tuple[li
         names.append(name)
         targets.append(x)
     return names, np.concatenate(targets) if targets else np.zeros(0)
+
+
+def split_by_joint(model: Model, names: Sequence[str], stacked_values: FloatArray) -> dict[str, FloatArray]:
+    """The stacked per-variable ``stacked_values`` of the joints ``names`` (in that order), as one
+    array per joint (views)."""
+    out: dict[str, FloatArray] = {}
+    k = 0
+    for n in names:
+        dof = model.record(n).type.dof
+        out[n] = stacked_values[k:k + dof]
+        k += dof
+    return out
 
 
 def driver_rows(model: Model, q: FloatArray, names: list[str], targets: FloatArray, data: Data

@@ -29,6 +29,7 @@ from .equilibrium import equilibrium
 from .mobility import MobilityOptions, MobilityResult, mobility
 from .modes import natural_frequencies
 from .position import ClosureResult, SweepResult, close_loops, sweep
+from ._common import split_by_joint
 from .simulate import SimulationOptions, simulate
 from .statics import static_forces
 from .velocity import acceleration, velocity
@@ -491,14 +492,7 @@ def initial_state(model: Model, deck: Deck, initial_conditions: InitialCondition
 
 def _joint_rate_rows(model: Model, q: FloatArray, v: FloatArray, names: Sequence[str]) -> dict[str, FloatArray]:
     _, D, _ = joint_variable_rows(model, q, names)
-    rates = D @ v
-    out: dict[str, FloatArray] = {}
-    k = 0
-    for n in names:
-        dof = model.record(n).type.dof
-        out[n] = rates[k:k + dof]
-        k += dof
-    return out
+    return split_by_joint(model, names, D @ v)
 
 
 def dynamics_document(deck: Deck, model: Model, result: Any) -> dict[str, Any]:

@@ -247,11 +247,12 @@ class _CompiledTerms:
 _STATE_FROM_TWO_POINT = (PointSpring, Ligament, PointDamper, PointForce, BodyTorque)
 
 
-def _final_loads(model: Model, state: _State, elements: Sequence[Any] | None, data: Data
+def _final_loads(model: Model, state: _State, elements: Sequence[Any] | None, data: Data, loads_plan: Any
                  ) -> tuple[float, tuple[ElementState, ...]]:
     """Potential [J] and element states at the solution ``state``: those of its own evaluation
     (the Python terms' loads; the compiled terms' potential and two-point tensions and lengths
-    when every element is a two-point element or a constant load), else a new evaluation."""
+    when every element is a two-point element or a constant load), else a new evaluation.
+    ``loads_plan``: :func:`linkage.loads.build_loads_plan` of the elements."""
     if state.loads is not None:
         return state.loads.potential, tuple(state.loads.elements)
     elems = model.linkage.elements if elements is None else elements
@@ -259,7 +260,7 @@ def _final_loads(model: Model, state: _State, elements: Sequence[Any] | None, da
         final = evaluate_loads(model, state.q, elements=elements, wrenches=False, data=data)
         return final.potential, tuple(final.elements)
     tensions, lengths = state.two_point[0].tolist(), state.two_point[1].tolist()
-    two_point = (model.plans.loads if elements is None else build_loads_plan(model, elems))[4]
+    two_point = loads_plan[4]
     by_position: dict[int, ElementState] = {}
     for i, (k_e, e, kind, law) in enumerate(two_point.elements):
         T, L = tensions[i], lengths[i]
@@ -359,6 +360,8 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     from ..compiled_fns.support import elements_key, elements_reason
     extra = elements_reason(elements) if elements is not None else None
     key_of_elements = None
+    # (also refuses unknown points and repeated names, by name)
+    loads_plan = model.plans.loads if elements is None else build_loads_plan(model, elements)
     if elements is not None and extra is None:
         from ..compiled_fns.functions import load_inputs
         try:
@@ -463,7 +466,7 @@ def equilibrium(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
             break
     eigs: FloatArray = _eigh(K, vectors=False)[0] if K.size else np.zeros(0)
     residual = float(np.abs(g).max()) if g.size else 0.0
-    potential, element_states = _final_loads(model, state, elements, data)
+    potential, element_states = _final_loads(model, state, elements, data, loads_plan)
     wall = time.perf_counter() - t_start - costs.total_s
     if be.execution == "vm":
         add_vm_time(model, signature, wall)

@@ -15,7 +15,7 @@ from ..compiled_fns.runtime import BuildCosts, add_vm_time
 from ..constraints import joint_values, scaled
 from ..exceptions import ClosureError, ConvergenceError, ModelError, SurfaceDomainError
 from ..results import SolverStatus, StatusMixin, freeze_arrays
-from ._common import column_scale, driver_rows, normalise_inputs, stacked
+from ._common import column_scale, driver_rows, normalise_inputs, split_by_joint, stacked
 
 FloatArray = NDArray[np.float64]
 
@@ -312,12 +312,7 @@ def close_loops(model: Model, q0: FloatArray | None = None, inputs: Mapping[str,
     if status is not SolverStatus.CONVERGED:
         msg = (f"closure of {model.name!r} failed ({status.value}): {msg}; residual {norm:.3e} "
                f"(unit-free), largest in the loop cut at joint {worst!r}")
-    held: dict[str, FloatArray] = {}
-    k = 0
-    for n in names:
-        dof = model.record(n).type.dof
-        held[n] = targets[k:k + dof]
-        k += dof
+    held = split_by_joint(model, names, targets)
     return ClosureResult(q, status, it, r, norm, held, worst, msg, model, be.name, costs.total_s, wall, be.message)
 
 

@@ -399,3 +399,16 @@ def test_generated_c_gives_the_virtual_machines_numbers_to_the_bit(method, integ
     assert vm.converged and c.converged and c.backend == "compiled-c"
     np.testing.assert_array_equal(c.q, vm.q)
     np.testing.assert_array_equal(c.v, vm.v)
+
+
+@pytest.mark.parametrize("backend_name", ["python", "compiled"])
+def test_extra_elements_on_unknown_points_or_with_a_repeated_name_are_refused_by_name(backend_name):
+    """equilibrium(elements=...): a load on a point the model lacks, or two elements of one name
+    (their states would overwrite each other in the result's JSON), is a ModelError naming it."""
+    model = M.four_bar(masses=True).compile()
+    bad_point = (lk.PointForce("push", "nowhere", 1.0, direction=(1.0, 0.0, 0.0)),)
+    with pytest.raises(lk.ModelError, match="element 'push': unknown point 'nowhere'"):
+        lk.equilibrium(model, inputs={"A": 0.5}, elements=bad_point, backend=backend_name)
+    twice = (lk.PointForce("push", "coupler_point", 1.0, direction=(1.0, 0.0, 0.0)),) * 2
+    with pytest.raises(lk.ModelError, match="two elements are named 'push'"):
+        lk.equilibrium(model, inputs={"A": 0.5}, elements=twice, backend=backend_name)
